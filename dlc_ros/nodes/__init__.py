@@ -1,0 +1,1 @@
+"""nodes subpackage of dlc_ros."""

@@ -1,0 +1,1 @@
+"""recording subpackage of dlc_ros."""

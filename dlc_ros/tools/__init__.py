@@ -1,0 +1,1 @@
+"""tools subpackage of dlc_ros."""

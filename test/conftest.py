@@ -1,0 +1,39 @@
+"""
+Pytest fixtures shared by the whole suite.
+
+Every test session reserves its own ROS_DOMAIN_ID (ros-jazzy-domain-coordinator)
+and keeps discovery on localhost, so parallel runs on one machine never see
+each other's nodes.  Subprocesses started by tests inherit both variables.
+"""
+
+import os
+
+import pytest
+
+from harness import RosHarness
+
+
+@pytest.fixture(scope='session', autouse=True)
+def ros_domain():
+    """Reserve a free ROS domain for this test session."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('MPLBACKEND', 'Agg')
+    try:
+        from domain_coordinator import domain_id
+    except ImportError:  # pragma: no cover - ROS install without it
+        os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
+        yield int(os.environ['ROS_DOMAIN_ID'])
+        return
+    with domain_id() as did:
+        os.environ['ROS_DOMAIN_ID'] = str(did)
+        yield did
+
+
+@pytest.fixture
+def ros(ros_domain):
+    """Give a private rclpy context with a spinning executor (RosHarness)."""
+    harness = RosHarness(ros_domain)
+    try:
+        yield harness
+    finally:
+        harness.close()

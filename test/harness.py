@@ -1,0 +1,140 @@
+"""
+Helpers for tests that talk to real nodes over real topics.
+
+* :class:`RosHarness` owns a private ``rclpy`` context (never the global one),
+  a multi-threaded executor spinning in a background thread, and the nodes
+  added to it; it tears them down in order.
+* :func:`wait_for` polls a condition with a deadline instead of sleeping.
+* :class:`NodeProcess` runs an executable (``python -m module``) as a child
+  process in the test's ROS domain and stops it with SIGINT, then SIGKILL.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+
+
+def wait_for(predicate, timeout=10.0, what='condition', period=0.01):
+    """Poll ``predicate`` until it is truthy or ``timeout`` seconds pass."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f'timed out after {timeout:.1f} s waiting for {what}')
+        time.sleep(period)
+
+
+class RosHarness:
+    """A private ROS context with a background executor."""
+
+    def __init__(self, domain_id):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
+        self._nodes = []
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # noqa: BLE001 - shutdown races end the loop
+                if not self.context.ok():
+                    break
+                raise
+
+    def add(self, node):
+        """Spin ``node`` in the harness executor and tear it down at close."""
+        self.executor.add_node(node)
+        self._nodes.append(node)
+        return node
+
+    def node(self, name):
+        """Create a plain probe node in the private context."""
+        return self.add(rclpy.create_node(name, context=self.context))
+
+    def close(self):
+        """Destroy the nodes, stop the executor and shut the context down."""
+        for node in reversed(self._nodes):
+            try:
+                self.executor.remove_node(node)
+                node.destroy_node()
+            except Exception:  # noqa: BLE001 - best effort teardown
+                pass
+        self._nodes.clear()
+        rclpy.try_shutdown(context=self.context)
+        self._thread.join(timeout=5.0)
+        self.executor.shutdown(timeout_sec=1.0)
+
+
+class Collector:
+    """Subscription callback that keeps every message with its arrival time."""
+
+    def __init__(self):
+        self.messages = []
+        self._lock = threading.Lock()
+
+    def __call__(self, msg):
+        with self._lock:
+            self.messages.append((time.monotonic(), msg))
+
+    def __len__(self):
+        with self._lock:
+            return len(self.messages)
+
+    def last(self):
+        with self._lock:
+            return self.messages[-1][1] if self.messages else None
+
+    def all(self):
+        with self._lock:
+            return [m for _, m in self.messages]
+
+    def clear(self):
+        with self._lock:
+            self.messages.clear()
+
+
+class NodeProcess:
+    """An executable of the package run as a child process."""
+
+    def __init__(self, module, args=(), ros_args=(), env=None, log_path=None):
+        cmd = [sys.executable, '-m', module, *args]
+        if ros_args:
+            cmd += ['--ros-args', *ros_args]
+        self.cmd = cmd
+        full_env = dict(os.environ)
+        full_env.update(env or {})
+        full_env.setdefault('PYTHONUNBUFFERED', '1')
+        self._log = open(log_path, 'wb') if log_path else subprocess.DEVNULL
+        self.proc = subprocess.Popen(cmd, env=full_env, stdout=self._log,
+                                     stderr=subprocess.STDOUT)
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def stop(self, sig=signal.SIGINT, timeout=10.0):
+        """Send ``sig``; after ``timeout`` kill. Return the exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=5.0)
+        if hasattr(self._log, 'close'):
+            self._log.close()
+        return self.proc.returncode
+
+    def kill(self):
+        return self.stop(sig=signal.SIGKILL, timeout=5.0)
