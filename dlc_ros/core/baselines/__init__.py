@@ -1,0 +1,1 @@
+"""Baseline controllers (issue 8), same interface as DeepJacobianController."""

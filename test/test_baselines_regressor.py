@@ -1,0 +1,50 @@
+"""The A2 regressor is exact: Y(q, qdot) theta_true = J_true(q) qdot (Cheah et al. 2006)."""
+
+import numpy as np
+import pytest
+
+from dlc_ros.core.baselines.ur5e_regressor import (
+    PARAMETER_NAMES, true_parameters, UR5eRegressor)
+from sim_bridge import ur5e_kinematics as kin
+
+
+@pytest.mark.parametrize('num_joints', [3, 6])
+def test_regressor_times_true_lengths_is_true_jacobian_times_qdot(num_joints):
+    rng = np.random.default_rng(7)
+    reg = UR5eRegressor(num_joints=num_joints, fixed_angles=rng.uniform(-3, 3, 6 - num_joints))
+    theta = true_parameters()
+    for _ in range(50):
+        q = rng.uniform(-np.pi, np.pi, num_joints)
+        qdot = rng.normal(size=num_joints)
+        full_q = np.concatenate([q, reg.fixed_angles])
+        jac = kin.position_jacobian(full_q)[:, :num_joints]
+        np.testing.assert_allclose(reg.regressor(q, qdot) @ theta, jac @ qdot, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(reg.jacobian(q, theta), jac, rtol=0, atol=1e-12)
+
+
+def test_regressor_matches_finite_difference_of_fk_with_other_lengths():
+    # Linearity in theta: with made-up lengths the regressor still equals the
+    # velocity of the DH forward kinematics built from those lengths.
+    rng = np.random.default_rng(3)
+    reg = UR5eRegressor()
+    theta = true_parameters() * rng.uniform(0.5, 1.5, len(PARAMETER_NAMES))
+    d, a = kin.D.copy(), kin.A.copy()
+    a[1], a[2], d[3], d[4], d[5] = theta
+    q = rng.uniform(-np.pi, np.pi, 3)
+    qdot = rng.normal(size=3)
+    h = 1e-6
+
+    def fk(angles):
+        return kin.tool0_position(np.concatenate([angles, reg.fixed_angles]), d, a)
+
+    fd = (fk(q + h * qdot) - fk(q - h * qdot)) / (2 * h)
+    np.testing.assert_allclose(reg.regressor(q, qdot) @ theta, fd, atol=1e-8)
+
+
+def test_true_parameters_are_the_published_lengths():
+    np.testing.assert_array_equal(true_parameters(), [-0.425, -0.3922, 0.1333, 0.0997, 0.0996])
+
+
+def test_bad_joint_count_is_refused():
+    with pytest.raises(ValueError, match='num_joints'):
+        UR5eRegressor(num_joints=0)
