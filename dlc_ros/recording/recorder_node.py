@@ -1,13 +1,104 @@
-"""Record topics to MCAP (executable ``recorder``)."""
+"""
+Record topics to MCAP (executable ``recorder``).
 
+::
+
+    recorder --output RUN.mcap [--topics /a /b ...] [--metadata key=value ...]
+             [--compression zstd|lz4|none] [--chunk-size BYTES] [--flush-period S]
+
+Without ``--topics`` every topic discovered is recorded, also ones that
+appear later.  SIGINT/SIGTERM finish the file (summary, statistics) and print
+the per-topic counts (received == written).  ``--metadata`` pairs go into a
+metadata record named ``dlc_ros``.
+"""
+
+import argparse
 import sys
 
-from dlc_ros.cli import not_implemented
+import rclpy
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+
+from dlc_ros.cli import parse
+from dlc_ros.recording.mcap_sink import COMPRESSION
+from dlc_ros.recording.recorder import Recorder
+
+
+def build_parser():
+    """Return the command-line parser of ``recorder``."""
+    parser = argparse.ArgumentParser(
+        prog='recorder', description='Record ROS 2 topics to an MCAP file (rosbag2 layout).')
+    parser.add_argument('--output', '-o', required=True, help='MCAP file to write')
+    parser.add_argument('--topics', nargs='+', default=None,
+                        help='topics to record (default: every topic discovered)')
+    parser.add_argument('--metadata', nargs='+', default=[], metavar='KEY=VALUE',
+                        help="key/value pairs written in the 'dlc_ros' metadata record")
+    parser.add_argument('--compression', choices=sorted(COMPRESSION), default='zstd',
+                        help='chunk compression (default zstd)')
+    parser.add_argument('--chunk-size', type=int, default=1 << 20,
+                        help='uncompressed chunk size in bytes (default 1 MiB)')
+    parser.add_argument('--flush-period', type=float, default=1.0,
+                        help='seconds between flushes; a killed recorder loses at most this')
+    parser.add_argument('--include-hidden', action='store_true',
+                        help='also record hidden topics (a name part starting with _)')
+    return parser
+
+
+def parse_metadata(pairs):
+    """Turn ['k=v', ...] into a dict; raise ValueError naming a bad pair."""
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition('=')
+        if not sep or not key:
+            raise ValueError(f'--metadata expects KEY=VALUE, got {pair!r}')
+        out[key] = value
+    return out
+
+
+def print_counts(output, counts, stream=sys.stdout):
+    """Print the per-topic table at the end of a recording."""
+    total = sum(c.written for c in counts.values())
+    print(f'recorder: wrote {total} messages on {len(counts)} topics to {output}', file=stream)
+    width = max([len(t) for t in counts] + [5])
+    print(f"  {'topic':<{width}}  {'received':>9}  {'written':>9}  type", file=stream)
+    for topic in sorted(counts):
+        c = counts[topic]
+        print(f'  {topic:<{width}}  {c.received:>9}  {c.written:>9}  {c.type_name}',
+              file=stream)
 
 
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros recorder``."""
-    return not_implemented('recorder', 'Record topics to MCAP', argv)
+    args, ros_args = parse(build_parser(), argv)
+    try:
+        metadata = parse_metadata(args.metadata)
+    except ValueError as exc:
+        print(f'recorder: {exc}', file=sys.stderr)
+        return 2
+    rclpy.init(args=['recorder', *ros_args])
+    node = Node('recorder')
+    recorder = Recorder(node, args.output, topics=args.topics,
+                        metadata={'dlc_ros': metadata} if metadata else None,
+                        compression=args.compression, chunk_size=args.chunk_size,
+                        flush_period=args.flush_period, include_hidden=args.include_hidden)
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(node)
+    try:
+        recorder.start()
+        node.get_logger().info(f'recording to {args.output}')
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (OSError, ValueError) as exc:
+        print(f'recorder: {exc}', file=sys.stderr)
+        return 1
+    finally:
+        counts = recorder.stop()
+        print_counts(args.output, counts)
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':

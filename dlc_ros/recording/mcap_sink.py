@@ -1,0 +1,126 @@
+"""
+Thread-safe MCAP writer in rosbag2's layout (no rclpy here).
+
+Messages are queued by the subscription callbacks (a cheap ``put``) and
+written by one writer thread, so a slow compression never stalls the
+executor and every queued message is written before :meth:`McapSink.close`
+returns (counts received == counts written).  Memory stays bounded: the
+queue blocks at ``max_queue`` entries and the open chunk is at most
+``chunk_size`` bytes before it is compressed and written.
+
+Crash safety: every ``flush_period`` seconds the open chunk is closed and the
+file flushed, so after a SIGKILL the file holds complete chunks up to the
+last flush followed by at most one partial record;
+:func:`dlc_ros.recording.reader.read_recording` reads such a file with the
+non-seeking stream reader and stops at the truncated tail.
+"""
+
+import queue
+import threading
+import time
+
+from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+
+COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+               'none': CompressionType.NONE}
+LIBRARY = 'dlc_ros.recording'
+_STOP = object()
+
+
+class McapSink:
+    """One MCAP file being written: schemas, channels, messages and metadata."""
+
+    def __init__(self, path, compression='zstd', chunk_size=1 << 20, flush_period=1.0,
+                 max_queue=100_000):
+        if compression not in COMPRESSION:
+            raise ValueError(f'compression {compression!r} not one of {sorted(COMPRESSION)}')
+        if chunk_size < 1024 or flush_period <= 0.0 or max_queue < 1:
+            raise ValueError('chunk_size >= 1024 B, flush_period > 0 s and max_queue >= 1 needed')
+        self.path = str(path)
+        self._file = open(self.path, 'wb')
+        self._writer = Writer(self._file, chunk_size=chunk_size,
+                              compression=COMPRESSION[compression])
+        self._writer.start(profile=Profile.ROS2, library=LIBRARY)
+        self._lock = threading.Lock()
+        self._schemas = {}
+        self._channels = {}  # id -> topic
+        self.written = {}  # topic -> count
+        self._queue = queue.Queue(maxsize=max_queue)
+        self._flush_period = flush_period
+        self._closed = False
+        self._error = None
+        self._thread = threading.Thread(target=self._run, name='mcap-writer', daemon=True)
+        self._thread.start()
+
+    def add_channel(self, topic, type_name, definition, offered_qos_yaml, type_hash=None):
+        """Register a topic (schema once per type); return its channel id."""
+        metadata = {'offered_qos_profiles': offered_qos_yaml}
+        if type_hash:
+            metadata['topic_type_hash'] = type_hash
+        with self._lock:
+            schema_id = self._schemas.get(type_name)
+            if schema_id is None:
+                schema_id = self._writer.register_schema(
+                    name=type_name, encoding=SchemaEncoding.ROS2,
+                    data=definition.encode('utf-8'))
+                self._schemas[type_name] = schema_id
+            channel_id = self._writer.register_channel(
+                topic=topic, message_encoding=MessageEncoding.CDR, schema_id=schema_id,
+                metadata=metadata)
+            self._channels[channel_id] = topic
+            self.written.setdefault(topic, 0)
+        return channel_id
+
+    def put(self, channel_id, log_time, publish_time, data):
+        """Queue one serialized message (blocks only when the queue is full)."""
+        if self._closed or self._error is not None:
+            raise RuntimeError(f'McapSink for {self.path} is closed or failed: {self._error}')
+        self._queue.put((channel_id, log_time, publish_time, data))
+
+    def add_metadata(self, name, values):
+        """Write a metadata record (str -> str), e.g. 'dlc_ros' lap timing."""
+        with self._lock:
+            self._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})
+
+    def _write(self, item):
+        channel_id, log_time, publish_time, data = item
+        with self._lock:
+            self._writer.add_message(channel_id=channel_id, log_time=log_time, data=data,
+                                     publish_time=publish_time)
+            topic = self._channels[channel_id]
+            self.written[topic] += 1
+
+    def _run(self):
+        next_flush = time.monotonic() + self._flush_period
+        try:
+            while True:
+                timeout = max(0.0, next_flush - time.monotonic())
+                try:
+                    item = self._queue.get(timeout=timeout)
+                except queue.Empty:
+                    item = None
+                if item is _STOP:
+                    return
+                if item is not None:
+                    self._write(item)
+                if time.monotonic() >= next_flush:
+                    with self._lock:
+                        self._writer.flush()
+                    next_flush = time.monotonic() + self._flush_period
+        except Exception as exc:  # noqa: BLE001 - reported by close()
+            self._error = exc
+
+    def close(self):
+        """Write every queued message, the summary and statistics; return counts per topic."""
+        if self._closed:
+            return dict(self.written)
+        self._closed = True
+        self._queue.put(_STOP)
+        self._thread.join()
+        with self._lock:
+            self._writer.finish()
+            self._file.close()
+        if self._error is not None:
+            raise RuntimeError(f'writing {self.path} failed: {self._error}') from self._error
+        return dict(self.written)
