@@ -1,13 +1,166 @@
-"""MCAP to metrics JSON and figures (executable ``report``)."""
+"""
+MCAP to metrics JSON and figures (executable ``report``).
 
+::
+
+    report RUN.mcap --out DIR [--lap-start S] [--lap-period T] [--laps N]
+                    [--bound B] [--variant region|tracking] [--no-figures]
+
+Lap timing comes from the ``dlc_ros`` metadata record(s) of the file (keys
+``lap_start`` and ``lap_period`` in seconds on the controller clock, i.e.
+the header stamps of ``/dlc_controller/tracking_error``; ``laps``;
+``variant``; ``bound`` in m); the options override them.  Without timing the
+whole run is one lap.  Writes ``DIR/metrics.json`` and ``DIR/*.png``.
+"""
+
+import argparse
+import json
+import os
 import sys
 
-from dlc_ros.cli import not_implemented
+from mcap_ros2.decoder import McapROS2DecodeError
+
+from dlc_ros.cli import parse
+from dlc_ros.recording.reader import NotMcapError
+from dlc_ros.report import metrics
+from dlc_ros.report.loader import load_run
+
+DEFAULT_BOUND = 0.001
+
+
+def build_parser():
+    """Return the command-line parser of ``report``."""
+    parser = argparse.ArgumentParser(
+        prog='report', description='Metrics JSON and figures from a recorded run (MCAP).')
+    parser.add_argument('mcap', help='recorded run (MCAP); a truncated file is read up to '
+                        'its last complete chunk')
+    parser.add_argument('--out', required=True, help='output folder')
+    parser.add_argument('--lap-start', type=float, help='start of lap 1 (s, controller clock)')
+    parser.add_argument('--lap-period', type=float, help='lap duration T (s)')
+    parser.add_argument('--laps', type=int, help='number of laps')
+    parser.add_argument('--bound', type=float, help=f'region bound b (m, default '
+                        f'metadata or {DEFAULT_BOUND})')
+    parser.add_argument('--variant', choices=('region', 'tracking'),
+                        help='controller variant (default: metadata)')
+    parser.add_argument('--no-figures', action='store_true', help='write metrics.json only')
+    parser.add_argument('--quiet', action='store_true', help='no progress output')
+    return parser
+
+
+def _meta_float(meta, key, cast=float):
+    value = meta.get(key)
+    if value in (None, ''):
+        return None
+    try:
+        return cast(float(value)) if cast is int else cast(value)
+    except ValueError:
+        raise ValueError(f"metadata '{key}' = {value!r} is not a number") from None
+
+
+def settings(args, meta):
+    """Merge CLI options over the file's metadata; return a dict of lap settings."""
+    out = {
+        'lap_start': args.lap_start if args.lap_start is not None
+        else _meta_float(meta, 'lap_start'),
+        'lap_period': args.lap_period if args.lap_period is not None
+        else _meta_float(meta, 'lap_period'),
+        'laps': args.laps if args.laps is not None else _meta_float(meta, 'laps', int),
+        'bound': args.bound if args.bound is not None else _meta_float(meta, 'bound'),
+        'variant': args.variant or meta.get('variant') or None,
+    }
+    if out['bound'] is None:
+        out['bound'] = DEFAULT_BOUND
+    if not out['bound'] > 0.0:
+        raise ValueError(f"bound must be > 0 m, got {out['bound']}")
+    if out['lap_period'] is not None and not out['lap_period'] > 0.0:
+        raise ValueError(f"lap period must be > 0 s, got {out['lap_period']}")
+    if out['laps'] is not None and out['laps'] < 1:
+        raise ValueError(f"laps must be >= 1, got {out['laps']}")
+    return out
+
+
+class Progress:
+    """Print 'reading FILE  NN %' on stderr every 10 %."""
+
+    def __init__(self, path, stream=None):
+        self._path = path
+        self._stream = stream or sys.stderr
+        self._last = -1
+
+    def __call__(self, fraction):
+        step = int(fraction * 10)
+        if step > self._last:
+            self._last = step
+            print(f'report: reading {self._path} {step * 10:3d} %', file=self._stream,
+                  flush=True)
+
+
+def build_report(run, cfg):
+    """Compute the metrics dict of a RunData with the merged settings ``cfg``."""
+    t = run.tracking.t
+    windows = metrics.lap_windows(float(t.min()), float(t.max()), cfg['lap_start'],
+                                  cfg['lap_period'], cfg['laps'])
+    flags = {lb: run.learning[lb] for lb in metrics.flag_labels(run.learning)}
+    result = metrics.compute_metrics(
+        (run.tracking.t, run.tracking.v),
+        {k: (s.t, s.v) for k, s in run.estimated.items()}, flags, windows, cfg['bound'])
+    return {'file': os.path.abspath(run.path), 'complete': run.complete,
+            'truncated_reason': run.error or None, **cfg,
+            'modules': sorted(run.estimated), 'saturation_labels': sorted(flags),
+            'topics': dict(sorted(run.counts.items())), **result}
+
+
+def run_report(path, out_dir, args, progress=None):
+    """Load, compute, write metrics.json and figures; return the metrics dict."""
+    run = load_run(path, progress=progress)
+    if not len(run.tracking):
+        raise ValueError(f'{path} has no /dlc_controller/tracking_error messages to report on')
+    cfg = settings(args, run.metadata)
+    report = build_report(run, cfg)
+    os.makedirs(out_dir, exist_ok=True)
+    if not args.no_figures:
+        from dlc_ros.report.figures import write_figures
+        t0 = cfg['lap_start'] if cfg['lap_start'] is not None else float(run.tracking.t[0])
+        bound = cfg['bound'] if cfg['variant'] != 'tracking' else None
+        title = f"Results of {cfg['variant'] or 'the'} control"
+        paths = write_figures(run, out_dir, t0, bound, title)
+        report['figures'] = [os.path.basename(p) for p in paths]
+    with open(os.path.join(out_dir, 'metrics.json'), 'w', encoding='utf-8') as stream:
+        json.dump(report, stream, indent=2)
+    return report
+
+
+def summary_lines(report):
+    """Short human summary: one line per lap."""
+    lines = []
+    if not report['complete']:
+        lines.append(f"warning: truncated file ({report['truncated_reason']}); "
+                     'metrics cover the recovered messages')
+    for lap in report['laps']:
+        tr = lap['tracking']
+        if not tr['samples']:
+            lines.append(f"lap {lap['lap']}: no samples")
+            continue
+        lines.append(f"lap {lap['lap']}: RMS|dx| {tr['rms_norm'] * 1e3:.3f} mm, "
+                     f"max {tr['max_norm'] * 1e3:.3f} mm, within b {tr['frac_within_b']:.1%}, "
+                     f"within 2b {tr['frac_within_2b']:.1%} ({tr['samples']} samples)")
+    return lines
 
 
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros report``."""
-    return not_implemented('report', 'MCAP to metrics JSON and figures', argv)
+    args, _ = parse(build_parser(), argv)
+    progress = None if args.quiet else Progress(args.mcap)
+    try:
+        report = run_report(args.mcap, args.out, args, progress)
+    except (NotMcapError, ValueError, OSError, McapROS2DecodeError) as exc:
+        print(f'report: error: {exc}', file=sys.stderr)
+        return 1
+    for line in summary_lines(report):
+        print(line)
+    figures = len(report.get('figures', []))
+    print(f"report: wrote {os.path.join(args.out, 'metrics.json')} and {figures} figures")
+    return 0
 
 
 if __name__ == '__main__':
