@@ -1,0 +1,230 @@
+"""
+Settings of the deep-Jacobian controller: one table, one dataclass.
+
+PARAMETER_SPECS is the single source of truth: the controller node declares
+its ROS parameters from it (type, description with units, range, read_only,
+choices) and ControllerConfig.validate() checks the same ranges plus the
+cross-parameter rules of the paper (a <= b, a_l <= b_l, positive gains).
+Defaults are the paper's Section 4 region-control settings.
+
+Learning-rate interpretation (``eta_mode``): the paper states eta = 0.01
+next to continuous-time laws dW/dt = alpha f(W) (eq9-eq261) without saying
+how eta enters.  ``per_step`` (default) reads it as the discrete rule
+W <- W + eta alpha f(W) applied once per control period T_s
+(``control_period``), implemented as W += dt (eta / T_s) alpha f so that
+jitter in dt is handled (effective continuous gain alpha eta / T_s, 5 alpha at
+the defaults).  ``per_second`` reads eta as a plain multiplier of the
+continuous laws: W += dt eta alpha f.
+"""
+
+from collections import namedtuple
+import dataclasses
+import math
+import numbers
+
+VARIANTS = ('region', 'tracking')
+ETA_MODES = ('per_step', 'per_second')
+
+#: One controller setting; min/max apply to each element of array types.
+#: type is a ROS parameter type name: double, integer, bool, string, integer_array.
+ParamSpec = namedtuple(
+    'ParamSpec', 'name type default description min max read_only choices')
+
+
+class ConfigError(ValueError):
+    """A setting is out of range or inconsistent; the message names it."""
+
+
+def _p(name, type_, default, description, lo=None, hi=None, read_only=False, choices=None):
+    return ParamSpec(name, type_, default, description, lo, hi, read_only, choices)
+
+
+PARAMETER_SPECS = (
+    _p('variant', 'string', 'region',
+       'region: eq1/eq9/eq10/eq25/eq261 with control law eq16; '
+       'tracking: eq1a/eq9a/eq10a/eq25a/eq261a with eq16a', choices=VARIANTS),
+    _p('hidden_sizes', 'integer_array', (24, 24, 24),
+       'hidden layer widths h_1..h_{n-1} of each column network (paper 24, 24, 24: '
+       'n = 4, two estimated-error modules)', 1, 1024, read_only=True),
+    _p('activation', 'string', 'sigmoid', 'hidden activation sigma',
+       read_only=True, choices=('sigmoid', 'tanh')),
+    _p('init_seed', 'integer', 0, 'seed of the random weight initialisation', 0, 2 ** 31 - 1,
+       read_only=True),
+    _p('init_scale', 'double', 1.0,
+       'initial weights ~ N(0, (init_scale / sqrt(fan_in))^2), dimensionless', 1e-6, 100.0,
+       read_only=True),
+    _p('learning_enabled', 'bool', True,
+       'apply the update laws each step (false: weights frozen, observers still run)'),
+    _p('estimated_error_learning', 'bool', True,
+       'update the estimated-error modules (W_1..W_{n-2}, Wo_l) with eq9/eq10; '
+       'false: only the tracking-error layers learn'),
+    _p('eta', 'double', 0.01, 'learning rate eta multiplying every alpha (see eta_mode), '
+       'dimensionless', 0.0, 1000.0),
+    _p('eta_mode', 'string', 'per_step',
+       'per_step: W += eta alpha f once per control period (rate eta/control_period); '
+       'per_second: W += dt eta alpha f', choices=ETA_MODES),
+    _p('control_period', 'double', 0.002,
+       'nominal control period T_s used by eta_mode per_step, s', 1e-5, 1.0),
+    _p('max_step_dt', 'double', 0.05,
+       'longest dt integrated by the update laws; longer steps are clamped with a WARN, s',
+       1e-5, 10.0),
+    _p('alpha_module_input', 'double', 1.0, 'alpha_l of eq9 (module input weights)',
+       0.0, 1e6),
+    _p('alpha_module_output', 'double', 1.0, 'alpha^o_l of eq10 (module output heads)',
+       0.0, 1e6),
+    _p('alpha_tracking_input', 'double', 1.0, 'alpha_{n-1} of eq25', 0.0, 1e6),
+    _p('alpha_tracking_output', 'double', 1.0, 'alpha_n of eq261', 0.0, 1e6),
+    _p('beta_module_input', 'double', 1.0, 'beta_l of eq9 (leakage), 1/m', 0.0, 1e6),
+    _p('beta_module_output', 'double', 1.0, 'beta^o_l of eq10 (leakage), 1/m', 0.0, 1e6),
+    _p('beta_tracking_input', 'double', 1.0, 'beta_{n-1} of eq25 (leakage), 1/m', 0.0, 1e6),
+    _p('beta_tracking_output', 'double', 1.0, 'beta_n of eq261 (leakage), 1/m', 0.0, 1e6),
+    _p('kp_initial', 'double', 0.01,
+       'k_0: k_p = k_pl at the start of a trajectory (Section 4 ramp), 1/s', 1e-9, 1e4),
+    _p('kp_final', 'double', 10.0, 'k_T: k_p = k_pl after kp_ramp_duration, 1/s', 1e-9, 1e4),
+    _p('kp_ramp_duration', 'double', 20.0,
+       'T of the cubic k_p ramp from kp_initial to kp_final, s', 1e-6, 1e6),
+    _p('ks', 'double', 0.001, 'k_s of eq16/eq16a (saturation / sign term), m/s', 0.0, 10.0),
+    _p('ksl', 'double', 0.001, 'k_sl of eq1/eq1a (observer saturation / sign term), m/s',
+       0.0, 10.0),
+    _p('region_bound', 'double', 0.001, 'b_i of eq17 for the tracking error, m', 1e-9, 10.0),
+    _p('observer_bound', 'double', 0.001, 'b_li of eq17 for the estimated errors, m',
+       1e-9, 10.0),
+    _p('sat_width', 'double', 0.001, 'a_i of eq19 for the tracking error (<= region_bound), m',
+       1e-9, 10.0),
+    _p('observer_sat_width', 'double', 0.001,
+       'a_li of eq19 for the estimated errors (<= observer_bound), m', 1e-9, 10.0),
+    _p('region_exponent', 'integer', 2, 'N of eq17 and eq11 (integer >= 2)', 2, 10),
+    _p('damping_sigma_threshold', 'double', 0.02,
+       'damped pseudo-inverse engages when the smallest singular value of J_hat is '
+       'below this, m/rad', 1e-9, 10.0),
+    _p('damping_max', 'double', 0.02,
+       'lambda_max of the damped pseudo-inverse (reached at sigma_min = 0), m/rad',
+       1e-9, 10.0),
+    _p('max_joint_velocity', 'double', 1.0,
+       'per-joint speed limit; the whole command vector is scaled to respect it, rad/s',
+       1e-6, 100.0),
+    _p('command_norm_limit', 'double', 50.0,
+       'divergence guard: an unscaled command with a larger norm stops the controller '
+       '(ERROR, latched), rad/s', 1e-6, 1e9),
+    _p('weight_norm_limit', 'double', 1e4,
+       'divergence guard: a weight layer with a larger Frobenius norm stops the '
+       'controller (ERROR, latched, last good weights kept)', 1e-6, 1e12),
+)
+
+_SPECS = {s.name: s for s in PARAMETER_SPECS}
+
+
+@dataclasses.dataclass
+class ControllerConfig:
+    """Every controller setting (see PARAMETER_SPECS for units and ranges)."""
+
+    variant: str = 'region'
+    hidden_sizes: tuple = (24, 24, 24)
+    activation: str = 'sigmoid'
+    init_seed: int = 0
+    init_scale: float = 1.0
+    learning_enabled: bool = True
+    estimated_error_learning: bool = True
+    eta: float = 0.01
+    eta_mode: str = 'per_step'
+    control_period: float = 0.002
+    max_step_dt: float = 0.05
+    alpha_module_input: float = 1.0
+    alpha_module_output: float = 1.0
+    alpha_tracking_input: float = 1.0
+    alpha_tracking_output: float = 1.0
+    beta_module_input: float = 1.0
+    beta_module_output: float = 1.0
+    beta_tracking_input: float = 1.0
+    beta_tracking_output: float = 1.0
+    kp_initial: float = 0.01
+    kp_final: float = 10.0
+    kp_ramp_duration: float = 20.0
+    ks: float = 0.001
+    ksl: float = 0.001
+    region_bound: float = 0.001
+    observer_bound: float = 0.001
+    sat_width: float = 0.001
+    observer_sat_width: float = 0.001
+    region_exponent: int = 2
+    damping_sigma_threshold: float = 0.02
+    damping_max: float = 0.02
+    max_joint_velocity: float = 1.0
+    command_norm_limit: float = 50.0
+    weight_norm_limit: float = 1e4
+
+    @classmethod
+    def tracking(cls, **overrides):
+        """Return the paper's tracking-control settings (k_p = k_pl = 10 fixed)."""
+        base = dict(variant='tracking', kp_initial=10.0, kp_final=10.0)
+        base.update(overrides)
+        return cls(**base)
+
+    @classmethod
+    def from_dict(cls, values):
+        """Return a validated config from a mapping (unknown names refused)."""
+        unknown = sorted(set(values) - set(_SPECS))
+        if unknown:
+            raise ConfigError(f'unknown parameter(s) {unknown}; known: {sorted(_SPECS)}')
+        cfg = cls(**dict(values))
+        cfg.hidden_sizes = tuple(cfg.hidden_sizes)
+        cfg.validate()
+        return cfg
+
+    def to_dict(self):
+        """Return the settings as a plain dict."""
+        return dataclasses.asdict(self)
+
+    def replace(self, **changes):
+        """Return a validated copy with some settings changed."""
+        cfg = dataclasses.replace(self, **changes)
+        cfg.hidden_sizes = tuple(cfg.hidden_sizes)
+        cfg.validate()
+        return cfg
+
+    def validate(self):
+        """Raise ConfigError naming parameter, value and allowed range if invalid."""
+        for spec in PARAMETER_SPECS:
+            _check(spec, getattr(self, spec.name))
+        if not self.hidden_sizes:
+            raise ConfigError('hidden_sizes = () must name at least one hidden layer')
+        if self.sat_width > self.region_bound:
+            raise ConfigError(f'sat_width = {self.sat_width} must be <= region_bound = '
+                              f'{self.region_bound} (eq19: a_i <= b_i)')
+        if self.observer_sat_width > self.observer_bound:
+            raise ConfigError(
+                f'observer_sat_width = {self.observer_sat_width} must be <= observer_bound '
+                f'= {self.observer_bound} (eq19: a_li <= b_li)')
+        return self
+
+
+def _check(spec, value):
+    """Check one value against its ParamSpec."""
+    name = spec.name
+    if spec.type == 'integer_array':
+        try:
+            items = tuple(value)
+        except TypeError:
+            raise ConfigError(f'{name} = {value!r} must be a list of integers') from None
+        for v in items:
+            _check_number(name, v, spec, integer=True)
+        return
+    if spec.type == 'bool':
+        if not isinstance(value, bool):
+            raise ConfigError(f'{name} = {value!r} must be true or false')
+        return
+    if spec.type == 'string':
+        if spec.choices and value not in spec.choices:
+            raise ConfigError(f'{name} = {value!r} is not one of {list(spec.choices)}')
+        return
+    _check_number(name, value, spec, integer=spec.type == 'integer')
+
+
+def _check_number(name, value, spec, integer):
+    """Check a number's type, finiteness and [min, max] range."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
+            (integer and not float(value).is_integer()):
+        kind = 'an integer' if integer else 'a number'
+        raise ConfigError(f'{name} = {value!r} must be {kind}')
+    if not math.isfinite(value) or not spec.min <= value <= spec.max:
+        raise ConfigError(f'{name} = {value!r} is out of range [{spec.min}, {spec.max}]')

@@ -1,0 +1,75 @@
+"""
+Error shaping functions of Section 2 and the gain schedule of Section 4.
+
+- Region error (eq17): ``xi_i = max(0, dx_i^2 / b_i^2 - 1)^(N-1) dx_i``.
+- Smooth saturation (eq19): ``sin(pi dx_i / (2 a_i))`` for |dx_i| < a_i,
+  ``sgn(dx_i)`` otherwise (a_i <= b_i).
+- Potentials: region ``P = sum_i max(0, dx_i^2/b_i^2 - 1)^N / (2N)`` (eq11),
+  whose gradient is the region error; tracking ``P = sum_i dx_i^2 / 2``
+  (eq9ab, eq10ab).
+- k_p ramp (Section 4): ``(k_T - k_0)(-2 s^3 + 3 s^2) + k_0`` with
+  s = t / T for t < T, ``k_T`` after.
+
+Every function is elementwise over arrays of any shape (b and a broadcast).
+"""
+
+import numpy as np
+
+
+def region_error(dx, b, N):
+    """Return the region error Delta xi (eq17), same shape as dx."""
+    dx = np.asarray(dx, dtype=float)
+    t = np.maximum(0.0, dx * dx / (b * b) - 1.0)
+    return t ** (N - 1) * dx
+
+
+def region_error_derivative(dx, b, N):
+    """Return d xi_i / d dx_i (elementwise), used by the implicit observer step."""
+    dx = np.asarray(dx, dtype=float)
+    r2 = dx * dx / (b * b)
+    t = np.maximum(0.0, r2 - 1.0)
+    inside = r2 > 1.0
+    # d/ddx [t^(N-1) dx] = t^(N-1) + (N-1) t^(N-2) * 2 r2 (outside the region).
+    grad = t ** (N - 1) + np.where(inside, (N - 1) * 2.0 * r2 * t ** max(N - 2, 0), 0.0)
+    return np.where(inside, grad, 0.0)
+
+
+def saturation(dx, a):
+    """Return the smooth saturation sat(dx) (eq19), values in [-1, 1]."""
+    dx = np.asarray(dx, dtype=float)
+    return np.where(np.abs(dx) < a, np.sin(0.5 * np.pi * dx / a), np.sign(dx))
+
+
+def saturation_derivative(dx, a):
+    """Return d sat / d dx (elementwise); zero outside |dx| < a."""
+    dx = np.asarray(dx, dtype=float)
+    return np.where(np.abs(dx) < a, (0.5 * np.pi / a) * np.cos(0.5 * np.pi * dx / a), 0.0)
+
+
+def sign(dx):
+    """Return sgn(dx) of eq16a / eq1a (0 at 0)."""
+    return np.sign(np.asarray(dx, dtype=float))
+
+
+def region_potential(dx, b, N):
+    """Return the region potential P(dx) of eq11 (scalar; sum over the last axis)."""
+    dx = np.asarray(dx, dtype=float)
+    t = np.maximum(0.0, dx * dx / (b * b) - 1.0)
+    return (t ** N).sum(axis=-1) / (2.0 * N)
+
+
+def tracking_potential(dx):
+    """Return the quadratic potential P(dx) = |dx|^2 / 2 of eq9ab / eq10ab."""
+    dx = np.asarray(dx, dtype=float)
+    return 0.5 * (dx * dx).sum(axis=-1)
+
+
+def kp_ramp(t, k_initial, k_final, duration):
+    """
+    Return the proportional gain k_p = k_pl at time t (Section 4).
+
+    Smooth cubic from k_initial at t <= 0 to k_final at t >= duration (s);
+    the slope is zero at both ends.
+    """
+    s = min(max(t / duration, 0.0), 1.0)
+    return (k_final - k_initial) * (-2.0 * s ** 3 + 3.0 * s ** 2) + k_initial

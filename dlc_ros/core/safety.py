@@ -1,0 +1,70 @@
+r"""
+Safety factors applied inside the core, each a small pure function.
+
+Order in the controller (see controller.py): input finiteness, damped
+pseudo-inverse, control law, command finiteness and divergence bound,
+whole-vector velocity scaling.
+
+Damped least squares (Nakamura & Hanafusa; Maciejewski & Klein):
+
+.. math::
+
+    \hat J^\dagger = V\,\mathrm{diag}\!\left(
+        \frac{\sigma_i}{\sigma_i^2 + \lambda^2}\right) U^T
+      = \hat J^T (\hat J \hat J^T + \lambda^2 I)^{-1},\qquad
+    \lambda^2 = \lambda_{max}^2\left(1 - (\sigma_{min}/\epsilon)^2\right)
+    \ \text{if}\ \sigma_{min} < \epsilon,\ 0\ \text{otherwise}
+
+so the plain pseudo-inverse is used away from singularities and damping
+ramps in smoothly (continuous in sigma_min) below the threshold epsilon
+(``damping_sigma_threshold``, m/rad).
+"""
+
+import math
+
+import numpy as np
+
+
+def all_finite(*arrays):
+    """Return True when every element of every array is finite."""
+    # A sum is non-finite iff an element is (or the sum overflows, also unsafe).
+    total = 0.0
+    for a in arrays:
+        total += float(a.sum())
+    return math.isfinite(total)
+
+
+def damped_pinv(J, sigma_threshold, lambda_max):
+    """
+    Return (J_pinv (m, p), singular values (min(p, m),), damped flag) for J (p, m).
+
+    Damping engages only when sigma_min < sigma_threshold (see module doc).
+    """
+    U, s, Vt = np.linalg.svd(J, full_matrices=False)
+    s_min = s[-1]
+    damped = bool(s_min < sigma_threshold)
+    if damped:
+        lam2 = lambda_max * lambda_max * (1.0 - (s_min / sigma_threshold) ** 2)
+        inv_s = s / (s * s + lam2)
+    else:
+        inv_s = 1.0 / s
+    return (Vt.T * inv_s) @ U.T, s, damped
+
+
+def condition_number(singular_values):
+    """Return sigma_max / sigma_min (inf when sigma_min is 0)."""
+    s_min = float(singular_values[-1])
+    return float(singular_values[0]) / s_min if s_min > 0.0 else math.inf
+
+
+def scale_to_velocity_limit(qdot, limit):
+    """
+    Return (qdot scaled, scaled flag) so that max_i |qdot_i| <= limit.
+
+    The whole vector is scaled, keeping the task-space direction (as MoveIt
+    Servo does); limit (rad/s) is a scalar or per-joint (m,).
+    """
+    ratio = float(np.max(np.abs(qdot) / limit))
+    if ratio > 1.0:
+        return qdot / ratio, True
+    return qdot, False
