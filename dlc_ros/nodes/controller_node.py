@@ -1,13 +1,344 @@
-"""Deep-Jacobian learning controller node (executable ``controller``)."""
+"""
+Deep-Jacobian learning controller node (executable ``controller``), DESIGN.md sections 2 and 4.
 
+Thin rclpy wrapper around ``dlc_ros.core.controller.DeepJacobianController``
+(Matsuno and Cheah: observers eq1/eq1a, update laws eq9-eq261, control laws
+eq16/eq16a).  Each new ``/joint_states`` message (with the pose of the same
+stamp when ``sync_pose``) is one control step with dt = stamp difference; the
+desired x_d, xdot_d come from the active ``/dlc_controller/trajectory`` and
+the k_p ramp clock t is the time since that trajectory started.  All outputs
+carry the joint state's stamp.
+
+Zero velocity is commanded (never a stale value) when: no trajectory yet
+(OK, idle), paused, a controlled joint is missing (ERROR), any input or result
+is non-finite (ERROR), dt is outside [dt_min, dt_max] (WARN), the pose is
+missing or older than ``pose_max_age`` (WARN), the watchdog sees no joint
+state / pose within its timeout (WARN), and at shutdown.  Rejected
+trajectories (``dlc_ros.trajectory.validation``) are logged, counted on
+``/diagnostics`` (WARN for one report) and the current motion is kept.
+
+Services (std_srvs): ``~/save_weights`` (Trigger, to ``autosave_path``),
+``~/load_weights`` (Trigger, from ``weights_file``), ``~/reset_learning``
+(Trigger: reload ``weights_file`` or re-initialise; observers reset; clears a
+latched core fault), ``~/pause`` (SetBool: true = zero commands and learning
+frozen, false = resume with observers reset).
+"""
+
+import argparse
+import math
+import signal
 import sys
+import threading
+import time
 
-from dlc_ros.cli import not_implemented
+import numpy as np
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from dlc_ros.cli import parse
+from dlc_ros.core.controller import DeepJacobianController
+from dlc_ros.core.weights_io import WeightsFileError
+from dlc_ros.nodes.controller_io import ControllerIO
+from dlc_ros.ros import controller_params as cp
+from dlc_ros.ros import conversions as cv
+from dlc_ros.ros import parameters
+from dlc_ros.ros.diagnostics import StatusBoard
+from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
+from dlc_ros.trajectory.validation import validate_trajectory
+
+
+class ControllerNode(Node):
+    """The ``dlc_controller`` node (see module docstring)."""
+
+    def __init__(self, node_name='dlc_controller', *, context=None, parameter_overrides=None,
+                 **kwargs):
+        super().__init__(node_name, context=context, parameter_overrides=parameter_overrides,
+                         **kwargs)
+        self.p = parameters.declare(self, cp.ALL_SPECS)
+        reason = cp.check_node_values(self.p)
+        if reason:
+            raise ValueError(reason)
+        self.config = cp.config_from_values(self.p)
+        self.joints = list(self.p['joint_names'])
+        self.controlled = list(self.p['controlled_joints'])
+        self._cmd_index = [self.joints.index(j) for j in self.controlled]
+        self.core = DeepJacobianController(self.config, len(self.controlled), 3)
+        if self.p['weights_file']:
+            self.core.load(self.p['weights_file'])
+        self._lock = threading.RLock()
+        self.board = StatusBoard(f'{self.get_name()}: deep Jacobian controller',
+                                 self.p['hardware_id'])
+        self.board.set('WARN', 'waiting for joint states')
+        self.tracker = DesiredTracker()
+        self.paused = False
+        self._primed = False
+        self._last_t = None
+        self._stamp = None
+        self._pose = None
+        self._pending_js = None
+        now = time.monotonic()
+        self._last_js_wall = self._last_pose_wall = now
+        self._zero = np.zeros(len(self.joints))
+        self.last_result = None
+        self.add_on_set_parameters_callback(parameters.vetting_callback(
+            lambda changes: cp.check_change(self.p, changes)))
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.io = ControllerIO(self, self.core.network.num_modules)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0 / self.p['watchdog_rate'], self._watchdog, clock=steady)
+        self.create_timer(1.0 / self.p['publish_diagnostics_rate'], self._publish_diagnostics,
+                          clock=steady)
+        self.create_timer(self.p['autosave_period'], self._autosave, clock=steady)
+        self.get_logger().info(
+            f'{self.config.variant} controller on {self.controlled}, hidden '
+            f'{self.config.hidden_sizes}, weights '
+            f'{self.p["weights_file"] or "random (seed %d)" % self.config.init_seed}')
+
+    # ------------------------------------------------------------ parameters
+    def _apply_parameters(self, params):
+        with self._lock:
+            for prm in params:
+                self.p[prm.name] = parameters.plain_value(prm.value)
+            self.config = cp.config_from_values(self.p)
+            self.core.set_config(self.config)
+            self.core.learning_enabled = self.config.learning_enabled and not self.paused
+
+    # ---------------------------------------------------------------- inputs
+    def on_pose(self, msg):
+        """Store the measured tool0 position; step a joint state waiting for it."""
+        x = cv.pose_position(msg)
+        if not np.all(np.isfinite(x)):
+            self._fault('ERROR', f'non-finite pose {x.tolist()} dropped', 'rejected_poses')
+            return
+        with self._lock:
+            self._last_pose_wall = time.monotonic()
+            self._pose = (x, cv.stamp_to_sec(msg.header.stamp))
+            pending = self._pending_js
+            if pending is not None and self._pose[1] >= pending[0]:
+                self._pending_js = None
+                self._control(*pending)
+
+    def on_joint_state(self, msg):
+        """Gate a joint state (names, finiteness, dt) and step the core on it."""
+        with self._lock:
+            self._last_js_wall = time.monotonic()
+            self._stamp = msg.header.stamp
+            q, qdot, reason = cv.joint_state_arrays(msg, self.controlled)
+            if reason:
+                return self._fault('ERROR', reason, 'rejected_joint_states')
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+                return self._fault('ERROR', 'non-finite joint position or velocity',
+                                   'rejected_joint_states')
+            t = cv.stamp_to_sec(msg.header.stamp)
+            first = self._last_t is None
+            dt = math.inf if first else t - self._last_t
+            if not first and dt < self.p['dt_min']:
+                return self._fault('WARN', f'dt = {dt:.3g} s < dt_min = {self.p["dt_min"]} '
+                                   '(stamp repeated or backwards)', 'rejected_dt')
+            if self._pending_js is not None:
+                # the pose for the previous state never came: step it with the latest one
+                pending, self._pending_js = self._pending_js, None
+                self._control(*pending)
+            self._last_t = t
+            if first:
+                self._primed = False
+                return self._zero_out('OK', 'first joint state received')
+            if dt > self.p['dt_max']:
+                self._primed = False
+                return self._fault('WARN', f'dt = {dt:.3g} s > dt_max = {self.p["dt_max"]}: '
+                                   'step skipped, observers reset', 'rejected_dt')
+            if self.p['sync_pose'] and (self._pose is None or self._pose[1] < t):
+                self._pending_js = (t, msg.header.stamp, q, qdot, dt)
+                return
+            self._control(t, msg.header.stamp, q, qdot, dt)
+
+    def on_trajectory(self, msg):
+        """Validate a desired trajectory (DESIGN.md 2.1); accept it or keep the current one."""
+        arr = cv.trajectory_arrays(msg)
+        ok, reason = validate_trajectory(**arr.validation_args())
+        if not ok:
+            self.get_logger().error(f'trajectory rejected: {reason}; keeping current motion',
+                                    throttle_duration_sec=1.0)
+            self.board.event('WARN', f'trajectory rejected: {reason}', 'rejected_trajectories')
+            self.board.put('last_rejected_trajectory', reason)
+            return
+        with self._lock:
+            self.tracker.submit(arr.times, arr.positions, arr.velocities, arr.stamp)
+        self.board.count('accepted_trajectories')
+        self.get_logger().info(f'trajectory accepted: {len(arr.times)} points, '
+                               f'{arr.times[-1]:.3f} s')
+
+    # ------------------------------------------------------------------ step
+    def _control(self, t, stamp, q, qdot, dt):
+        """Run one core step at joint-state time t (s) and publish the results."""
+        if self._pose is None:
+            return self._zero_out('WARN', 'no pose received yet')
+        x, t_pose = self._pose
+        age = t - t_pose
+        if age > self.p['pose_max_age']:
+            self._primed = False
+            return self._zero_out('WARN', f'pose is {age:.3g} s older than the joint state '
+                                  f'(pose_max_age = {self.p["pose_max_age"]})')
+        if self.paused:
+            self._primed = False
+            return self._zero_out('OK', 'paused')
+        desired = self.tracker.sample(t, x)
+        if desired is None:
+            self._primed = False
+            return self._zero_out('OK', 'idle: no trajectory received, holding position')
+        x_d, xdot_d, t_traj, phase = desired
+        if not self._primed:
+            self.core.reset(x)
+            self._primed = True
+        res = self.core.step(q, qdot, x, x_d, xdot_d, dt, max(t_traj, 0.0))
+        self.last_result = res
+        if not res.ok or not np.all(np.isfinite(res.qdot)):
+            reason = res.reason if not res.ok else 'non-finite command from the core'
+            self.get_logger().error(f'control step failed: {reason}',
+                                    throttle_duration_sec=1.0)
+            self.board.count('failed_steps')
+            return self._zero_out('ERROR', reason)
+        cmd = self._zero.copy()
+        cmd[self._cmd_index] = res.qdot
+        self.io.publish_step(stamp, cmd, x_d, res)
+        self.board.count('steps')
+        self.board.put('kp', f'{res.kp:.4g}')
+        self.board.put('cond', f'{res.cond:.4g}')
+        self.board.put('tracking_error_norm', f'{np.linalg.norm(res.tracking_error):.4g}')
+        text = 'holding final position' if phase == HOLDING else phase
+        self.board.set(res.status, f'{text}: {res.reason}' if res.reason else text)
+
+    # --------------------------------------------------------------- helpers
+    def _zero_out(self, status, reason):
+        """Publish a zero command and set the status."""
+        self.io.publish_command(self._zero)
+        self.board.set(status, reason)
+
+    def _fault(self, status, reason, counter):
+        """Zero command, status, counted event and a throttled log for a rejected input."""
+        log = self.get_logger().error if status == 'ERROR' else self.get_logger().warning
+        log(f'{reason}: zero velocity commanded', throttle_duration_sec=1.0)
+        self.board.event(status, reason, counter)
+        self._zero_out(status, reason)
+
+    def _watchdog(self):
+        now = time.monotonic()
+        with self._lock:
+            js_age, pose_age = now - self._last_js_wall, now - self._last_pose_wall
+            if js_age > self.p['joint_state_timeout']:
+                reason = f'no joint state for {js_age:.2f} s'
+            elif pose_age > self.p['pose_timeout']:
+                reason = f'no pose for {pose_age:.2f} s'
+            else:
+                return
+            self._primed = False
+            self.board.count('watchdog_zeros')
+            self._zero_out('WARN', f'{reason}: zero velocity (watchdog)')
+
+    def _publish_diagnostics(self):
+        stamp = self._stamp if self._stamp is not None else self.get_clock().now().to_msg()
+        self.board.put('paused', self.paused)
+        self.board.put('trajectory_active', self.tracker.active)
+        self.io.publish_diagnostics(self.board.render(stamp))
+
+    def _autosave(self):
+        if self.p['autosave_path']:
+            ok, text = self.save_weights()
+            if not ok:
+                self.get_logger().error(text, throttle_duration_sec=10.0)
+
+    # -------------------------------------------------------------- services
+    def save_weights(self, path=None):
+        """Write the weights to ``path`` or ``autosave_path``; return (ok, message)."""
+        path = path or self.p['autosave_path']
+        if not path:
+            return False, 'autosave_path is empty: nowhere to save'
+        try:
+            with self._lock:
+                self.core.save(path, {'node': self.get_name(), 'joints': self.controlled})
+        except OSError as exc:
+            return False, f'cannot save weights to {path}: {exc}'
+        return True, f'weights saved to {path}'
+
+    def load_weights(self):
+        """Load ``weights_file``; return (ok, message). Observers reset next step."""
+        path = self.p['weights_file']
+        if not path:
+            return False, 'weights_file is empty: nothing to load'
+        try:
+            with self._lock:
+                self.core.load(path)
+                self._primed = False
+        except (OSError, WeightsFileError) as exc:
+            return False, f'cannot load weights: {exc}'
+        return True, f'weights loaded from {path}'
+
+    def reset_learning(self):
+        """Reload ``weights_file`` or re-initialise randomly; observers reset."""
+        if self.p['weights_file']:
+            return self.load_weights()
+        with self._lock:
+            self.core.reset_learning()
+            self._primed = False
+        return True, f'weights re-initialised (seed {self.config.init_seed})'
+
+    def set_paused(self, paused):
+        """Pause (zero commands, learning frozen) or resume; return (ok, message)."""
+        with self._lock:
+            self.paused = bool(paused)
+            self.core.learning_enabled = self.config.learning_enabled and not self.paused
+            self._primed = False
+        return True, 'paused: zero commands, learning frozen' if paused else 'resumed'
+
+    def stop(self):
+        """Publish a zero command (and autosave) before the node goes away."""
+        try:
+            self.io.publish_command(self._zero)
+            self.io.wait_for_command_acked(Duration(seconds=0.5))
+        except Exception as exc:  # noqa: BLE001 - the context may already be gone
+            print(f'dlc_controller: could not publish the zero command at shutdown: {exc}',
+                  file=sys.stderr)
+        if self.p['autosave_path']:
+            self.save_weights()
+
+    def destroy_node(self):
+        """Command zero velocity, then destroy the node."""
+        self.stop()
+        return super().destroy_node()
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros controller``."""
-    return not_implemented('controller', 'Deep-Jacobian learning controller node', argv)
+    parser = argparse.ArgumentParser(
+        prog='controller',
+        description='Deep-Jacobian learning controller (Matsuno and Cheah). Parameters via '
+                    '--ros-args --params-file config/region.yaml (node dlc_controller).')
+    _, ros_args = parse(parser, argv)
+    # Own signal handling: the context must still be valid to publish zeros on exit.
+    rclpy.init(args=['controller', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    node = None
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as exc:  # noqa: BLE001 - configuration errors end the process
+        print(f'controller: {type(exc).__name__}: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':

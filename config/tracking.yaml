@@ -1,0 +1,57 @@
+# Tracking control of the paper's experiment (Matsuno and Cheah, Section 4):
+# eq1a, eq9a, eq10a, eq25a, eq261a with control law eq16a; eta = 0.01, alpha = beta = 1,
+# k_p = k_pl = 10 fixed (kp_initial = kp_final, so the ramp is flat), k_s = k_sl = 0.001
+# on the sgn terms; 3-24-24-24-3 sigmoid networks per Jacobian column.
+# Use: ros2 run dlc_ros controller --ros-args --params-file config/tracking.yaml
+dlc_controller:
+  ros__parameters:
+    variant: tracking
+    hidden_sizes: [24, 24, 24]
+    activation: sigmoid
+    init_seed: 0
+    init_scale: 1.0
+    learning_enabled: true
+    estimated_error_learning: true
+    eta: 0.01
+    eta_mode: per_step
+    control_period: 0.002
+    max_step_dt: 0.05
+    alpha_module_input: 1.0
+    alpha_module_output: 1.0
+    alpha_tracking_input: 1.0
+    alpha_tracking_output: 1.0
+    beta_module_input: 1.0
+    beta_module_output: 1.0
+    beta_tracking_input: 1.0
+    beta_tracking_output: 1.0
+    kp_initial: 10.0
+    kp_final: 10.0
+    kp_ramp_duration: 20.0
+    ks: 0.001
+    ksl: 0.001
+    region_bound: 0.001
+    observer_bound: 0.001
+    sat_width: 0.001
+    observer_sat_width: 0.001
+    region_exponent: 2
+    damping_sigma_threshold: 0.02
+    damping_max: 0.02
+    max_joint_velocity: 1.0
+    command_norm_limit: 50.0
+    weight_norm_limit: 10000.0
+    # node plumbing
+    joint_names: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint,
+                  wrist_1_joint, wrist_2_joint, wrist_3_joint]
+    controlled_joints: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint]
+    joint_state_timeout: 0.5
+    pose_timeout: 0.5
+    pose_max_age: 0.05
+    sync_pose: true
+    dt_min: 0.000001
+    dt_max: 0.1
+    weights_file: ''
+    autosave_path: ''
+    autosave_period: 60.0
+    publish_diagnostics_rate: 2.0
+    watchdog_rate: 20.0
+    hardware_id: ur5e

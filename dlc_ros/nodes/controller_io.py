@@ -1,0 +1,82 @@
+"""
+Topics and services of the ``dlc_controller`` node (DESIGN.md section 2).
+
+Creates the subscriptions, publishers and services for a
+:class:`dlc_ros.nodes.controller_node.ControllerNode` and turns a core
+``StepResult`` into the output messages; it keeps no control state.
+"""
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from dlc_ros.ros import conversions as cv
+from dlc_ros.ros.qos import COMMAND_QOS, SENSOR_QOS, TRAJECTORY_SUB_QOS
+
+FRAME = 'base'
+JOINT_STATES = '/joint_states'
+POSE = '/tcp_pose_broadcaster/pose'
+COMMANDS = '/forward_velocity_controller/commands'
+TRAJECTORY = '/dlc_controller/trajectory'
+DESIRED = '/dlc_controller/desired_position'
+TRACKING_ERROR = '/dlc_controller/tracking_error'
+ESTIMATED_ERROR = '/dlc_controller/estimated_error/l{}'
+LEARNING_STATE = '/dlc_controller/learning_state'
+
+
+class ControllerIO:
+    """The ROS interface of the controller node; ``num_modules`` = n - 2."""
+
+    def __init__(self, node, num_modules):
+        self.node = node
+        self._labels = node.core.learning_state_labels()
+        self.cmd = node.create_publisher(Float64MultiArray, COMMANDS, COMMAND_QOS)
+        self.desired = node.create_publisher(PointStamped, DESIRED, COMMAND_QOS)
+        self.error = node.create_publisher(Vector3Stamped, TRACKING_ERROR, COMMAND_QOS)
+        self.estimated = [node.create_publisher(Vector3Stamped, ESTIMATED_ERROR.format(i + 1),
+                                                COMMAND_QOS) for i in range(num_modules)]
+        self.state = node.create_publisher(Float64MultiArray, LEARNING_STATE, COMMAND_QOS)
+        self.diag = node.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
+        node.create_subscription(JointState, JOINT_STATES, node.on_joint_state, SENSOR_QOS)
+        node.create_subscription(PoseStamped, POSE, node.on_pose, SENSOR_QOS)
+        node.create_subscription(MultiDOFJointTrajectory, TRAJECTORY, node.on_trajectory,
+                                 TRAJECTORY_SUB_QOS)
+        node.create_service(Trigger, '~/save_weights', self._trigger(node.save_weights))
+        node.create_service(Trigger, '~/load_weights', self._trigger(node.load_weights))
+        node.create_service(Trigger, '~/reset_learning', self._trigger(node.reset_learning))
+        node.create_service(SetBool, '~/pause', self._on_pause)
+
+    @staticmethod
+    def _trigger(fn):
+        def callback(request, response):
+            response.success, response.message = fn()
+            return response
+        return callback
+
+    def _on_pause(self, request, response):
+        response.success, response.message = self.node.set_paused(request.data)
+        return response
+
+    def publish_command(self, cmd):
+        """Publish a joint velocity command (len(joint_names),) in UR order."""
+        self.cmd.publish(cv.command_array(cmd))
+
+    def wait_for_command_acked(self, timeout):
+        """Wait until reliable subscribers acknowledged the last command."""
+        return self.cmd.wait_for_all_acked(timeout)
+
+    def publish_step(self, stamp, cmd, x_d, res):
+        """Publish the command and every diagnostic topic of one successful step."""
+        self.publish_command(cmd)
+        self.desired.publish(cv.point_stamped(stamp, FRAME, x_d))
+        self.error.publish(cv.vector3_stamped(stamp, FRAME, res.tracking_error))
+        for pub, err in zip(self.estimated, res.estimated_errors):
+            pub.publish(cv.vector3_stamped(stamp, FRAME, err))
+        self.state.publish(cv.labelled_array(self._labels, res.learning_state()))
+
+    def publish_diagnostics(self, msg):
+        """Publish a DiagnosticArray."""
+        self.diag.publish(msg)

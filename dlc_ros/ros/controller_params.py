@@ -1,0 +1,97 @@
+"""
+Parameters of the ``dlc_controller`` node: the core's PARAMETER_SPECS plus node settings.
+
+The learning settings (gains, bounds, layer sizes, variant ...) come from
+``dlc_ros.core.config.PARAMETER_SPECS`` unchanged; :data:`NODE_SPECS` adds the
+plumbing (joints, timeouts, dt gate, weights files, rates).  A run-time change
+is accepted only if ``ControllerConfig.validate()`` and the node checks pass;
+otherwise it is refused with the reason and the last good set is kept.
+"""
+
+from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
+from dlc_ros.ros.parameters import check_choices, NodeParam as P
+
+UR_JOINTS = ('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
+             'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint')
+
+NODE_SPECS = (
+    P('joint_names', 'string_array', UR_JOINTS,
+      'all joints of the command vector, in the order of '
+      '/forward_velocity_controller/commands (UR order)', read_only=True),
+    P('controlled_joints', 'string_array', UR_JOINTS[:3],
+      'joints the learned Jacobian drives (the paper: the 3 major axes); the others '
+      'are commanded zero velocity', read_only=True),
+    P('joint_state_timeout', 'double', 0.5,
+      'watchdog: no joint state for this long (steady clock) -> zero command, WARN, s',
+      1e-3, 60.0),
+    P('pose_timeout', 'double', 0.5,
+      'watchdog: no pose for this long (steady clock) -> zero command, WARN, s', 1e-3, 60.0),
+    P('pose_max_age', 'double', 0.05,
+      'largest joint-state stamp minus pose stamp accepted; older pose -> zero command, '
+      'WARN, s', 0.0, 60.0),
+    P('sync_pose', 'bool', True,
+      'wait for the pose carrying the joint state stamp before stepping (the simulator '
+      'publishes the joint state first); false: step at once with the latest pose'),
+    P('dt_min', 'double', 1e-6,
+      'smallest stamp difference stepped; smaller (or <= 0) -> zero command, WARN, s',
+      1e-9, 1.0),
+    P('dt_max', 'double', 0.1,
+      'largest stamp difference stepped; a longer gap -> zero command, WARN, observers '
+      'reset, s', 1e-4, 10.0),
+    P('weights_file', 'string', '',
+      'weights file (.npz, dlc_ros.core.weights_io) loaded at start and by ~/load_weights, '
+      '~/reset_learning; empty: random initialisation'),
+    P('autosave_path', 'string', '',
+      'file written by ~/save_weights, every autosave_period and at shutdown; empty: none'),
+    P('autosave_period', 'double', 60.0, 'period of the automatic weights save, s',
+      1.0, 86400.0, read_only=True),
+    P('publish_diagnostics_rate', 'double', 2.0, 'rate of /diagnostics, Hz', 0.1, 100.0,
+      read_only=True),
+    P('watchdog_rate', 'double', 20.0, 'rate of the stale-input watchdog, Hz', 1.0, 1000.0,
+      read_only=True),
+    P('hardware_id', 'string', 'ur5e', 'hardware_id of the /diagnostics entry',
+      read_only=True),
+)
+
+ALL_SPECS = tuple(PARAMETER_SPECS) + NODE_SPECS
+CORE_NAMES = tuple(s.name for s in PARAMETER_SPECS)
+
+
+def config_from_values(values):
+    """Return a validated ControllerConfig from {name: value} (core names only used)."""
+    return ControllerConfig.from_dict({n: values[n] for n in CORE_NAMES if n in values})
+
+
+def check_node_values(values):
+    """Return a reason if the node settings in ``values`` are inconsistent, else ''."""
+    joints, controlled = list(values['joint_names']), list(values['controlled_joints'])
+    if len(set(joints)) != len(joints):
+        return f'joint_names {joints} contains duplicates'
+    if not controlled or len(set(controlled)) != len(controlled):
+        return f'controlled_joints {controlled} must be non-empty and unique'
+    extra = [j for j in controlled if j not in joints]
+    if extra:
+        return f'controlled_joints {extra} are not in joint_names {joints}'
+    if not values['dt_min'] < values['dt_max']:
+        return f'dt_min = {values["dt_min"]} must be < dt_max = {values["dt_max"]}'
+    return ''
+
+
+def check_change(current, changes):
+    """
+    Vet a run-time change: return '' to accept or the reason to refuse.
+
+    ``current`` is the full {name: value} set in effect, ``changes`` the
+    requested subset.  Checks choices, ControllerConfig.validate() (ranges and
+    cross-parameter rules such as sat_width <= region_bound) and the node rules.
+    """
+    reason = check_choices(ALL_SPECS, changes)
+    if reason:
+        return reason
+    merged = dict(current)
+    merged.update(changes)
+    try:
+        config_from_values(merged)
+    except ConfigError as exc:
+        return str(exc)
+    return check_node_values(merged)

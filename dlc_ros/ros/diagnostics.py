@@ -1,0 +1,96 @@
+"""
+Status bookkeeping for a node's ``/diagnostics`` entry (DESIGN.md section 2).
+
+:class:`StatusBoard` keeps the current status (OK/WARN/ERROR + reason), the
+worst event since the last publish (so a single rejected message between two
+~2 Hz publishes still shows up), named counters and free key/values, and
+renders them as a ``diagnostic_msgs/DiagnosticArray``.  Thread-safe.
+"""
+
+import threading
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+#: Status vocabulary of the core's StepResult, mapped to DiagnosticStatus levels.
+LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
+          'ERROR': DiagnosticStatus.ERROR}
+_LEVEL_NAMES = {v: k for k, v in LEVELS.items()}
+
+
+def level_of(status):
+    """Return the DiagnosticStatus level (bytes) of 'OK'|'WARN'|'ERROR'."""
+    return LEVELS[status]
+
+
+class StatusBoard:
+    """The status of one node, as its ``/diagnostics`` entry reports it."""
+
+    def __init__(self, name, hardware_id):
+        self.name = name
+        self.hardware_id = hardware_id
+        self._lock = threading.Lock()
+        self._status = ('OK', 'starting')
+        self._worst = None
+        self._counters = {}
+        self._values = {}
+
+    def set(self, status, reason):
+        """Set the current status ('OK'|'WARN'|'ERROR') and its reason."""
+        with self._lock:
+            self._status = (status, reason)
+            self._note(status, reason)
+
+    def event(self, status, reason, counter=None):
+        """Record a transient event, such as a rejected message, keeping the status."""
+        with self._lock:
+            self._note(status, reason)
+            if counter:
+                self._counters[counter] = self._counters.get(counter, 0) + 1
+            self._values['last_event'] = f'{status}: {reason}'
+
+    def _note(self, status, reason):
+        if self._worst is None or LEVELS[status] > LEVELS[self._worst[0]]:
+            self._worst = (status, reason)
+
+    def count(self, counter, n=1):
+        """Increase ``counter`` by ``n``."""
+        with self._lock:
+            self._counters[counter] = self._counters.get(counter, 0) + n
+
+    def counter(self, counter):
+        """Return the value of ``counter`` (0 if never counted)."""
+        with self._lock:
+            return self._counters.get(counter, 0)
+
+    def put(self, key, value):
+        """Set a free key/value shown in the diagnostics entry."""
+        with self._lock:
+            self._values[key] = value
+
+    @property
+    def status(self):
+        """Return the current (status, reason)."""
+        with self._lock:
+            return self._status
+
+    def render(self, stamp):
+        """
+        Return a DiagnosticArray for ``stamp`` and start a new reporting period.
+
+        The level is the worse of the current status and the worst event since
+        the last render; the message is that one's reason.
+        """
+        with self._lock:
+            cur = self._status
+            worst = self._worst if self._worst else cur
+            shown = worst if LEVELS[worst[0]] > LEVELS[cur[0]] else cur
+            self._worst = None
+            values = [KeyValue(key='status', value=cur[0]), KeyValue(key='reason', value=cur[1])]
+            values += [KeyValue(key=k, value=str(v)) for k, v in sorted(self._values.items())]
+            values += [KeyValue(key=k, value=str(v)) for k, v in sorted(self._counters.items())]
+        st = DiagnosticStatus(level=LEVELS[shown[0]], name=self.name, message=shown[1],
+                              hardware_id=self.hardware_id, values=values)
+        arr = DiagnosticArray()
+        arr.header.stamp = stamp
+        arr.status = [st]
+        return arr
