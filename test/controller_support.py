@@ -1,0 +1,126 @@
+"""
+Helpers for the controller node tests: a scripted robot on real topics.
+
+:class:`FakeRobot` publishes ``/joint_states`` and ``/tcp_pose_broadcaster/pose``
+with explicit stamps (a kinematic UR5e from ``sim_bridge.ur5e_kinematics``),
+sends trajectories, and collects what the controller publishes.  Every
+``send`` waits for the command that answers it, so tests advance in lockstep
+without sleeping.
+"""
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, PoseStamped
+from harness import Collector, wait_for
+import numpy as np
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from dlc_ros.nodes.controller_node import ControllerNode
+from dlc_ros.ros import conversions as cv
+from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
+from sim_bridge.ur5e_kinematics import HOME_Q, JOINT_NAMES, tool0_position
+
+# Watchdog far away unless a test wants it, so every command answers a sent state.
+FAST = dict(publish_diagnostics_rate=20.0, joint_state_timeout=30.0, pose_timeout=30.0)
+
+
+def make_controller(ros, **overrides):
+    """Create a ControllerNode in the harness context with parameter overrides."""
+    values = dict(FAST)
+    values.update(overrides)
+    params = [Parameter(k, value=v) for k, v in values.items()]
+    return ros.add(ControllerNode(context=ros.context, parameter_overrides=params))
+
+
+class FakeRobot:
+    """Scripted joint states and poses; collects the controller's outputs."""
+
+    def __init__(self, ros, name='fake_robot'):
+        node = self.node = ros.node(name)
+        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        self.js_pub = node.create_publisher(JointState, '/joint_states', qos)
+        self.pose_pub = node.create_publisher(PoseStamped, '/tcp_pose_broadcaster/pose', qos)
+        self.traj_pub = node.create_publisher(MultiDOFJointTrajectory,
+                                              '/dlc_controller/trajectory', TRAJECTORY_PUB_QOS)
+        self.commands, self.diag, self.desired = Collector(), Collector(), Collector()
+        node.create_subscription(Float64MultiArray, '/forward_velocity_controller/commands',
+                                 self.commands, qos)
+        node.create_subscription(DiagnosticArray, '/diagnostics', self.diag, qos)
+        node.create_subscription(PointStamped, '/dlc_controller/desired_position',
+                                 self.desired, qos)
+        self.q = HOME_Q.copy()
+        self.t = 1.0
+
+    def wait_connected(self, timeout=10.0):
+        """Wait until the controller matches our publishers and subscriptions."""
+        wait_for(lambda: self.js_pub.get_subscription_count() > 0
+                 and self.pose_pub.get_subscription_count() > 0
+                 and self.traj_pub.get_subscription_count() > 0
+                 and self.node.count_publishers('/forward_velocity_controller/commands') > 0,
+                 timeout, 'controller discovery')
+
+    def joint_state(self, t, q, qdot, names=JOINT_NAMES):
+        """Build a JointState (names in the given order) at time t."""
+        msg = JointState()
+        msg.header.stamp = cv.sec_to_time(t)
+        lookup = dict(zip(JOINT_NAMES, range(6)))
+        msg.name = list(names)
+        msg.position = [float(q[lookup[n]]) if n in lookup else 0.5 for n in names]
+        msg.velocity = [float(qdot[lookup[n]]) if n in lookup else 0.0 for n in names]
+        return msg
+
+    def pose(self, t, x):
+        """Build a PoseStamped at time t, position x."""
+        msg = PoseStamped()
+        msg.header.stamp = cv.sec_to_time(t)
+        msg.header.frame_id = 'base'
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in x)
+        msg.pose.orientation.w = 1.0
+        return msg
+
+    def send(self, dt=0.002, qdot=None, names=JOINT_NAMES, x=None, q=None, pose_first=True,
+             stamp=None, timeout=10.0):
+        """
+        Publish one pose + joint state pair and return the command that answers it.
+
+        Advances the stamp by ``dt`` (or uses ``stamp``) and integrates the
+        last command into the kinematic arm unless ``q`` is given.
+        """
+        self.t = self.t + dt if stamp is None else stamp
+        q = self.q if q is None else np.asarray(q, float)
+        qdot = np.zeros(6) if qdot is None else np.asarray(qdot, float)
+        x = tool0_position(q) if x is None else np.asarray(x, float)
+        n = len(self.commands)
+        msgs = [self.pose_pub, self.js_pub]
+        args = [self.pose(self.t, x), self.joint_state(self.t, q, qdot, names)]
+        if not pose_first:
+            msgs.reverse()
+            args.reverse()
+        for pub, msg in zip(msgs, args):
+            pub.publish(msg)
+        wait_for(lambda: len(self.commands) > n, timeout, 'a command answering the state')
+        return np.array(self.commands.last().data)
+
+    def step_kinematic(self, cmd, dt=0.002):
+        """Integrate a command into the arm and send the next state with its velocity."""
+        self.q = self.q + np.asarray(cmd) * dt
+        return self.send(dt=dt, qdot=cmd)
+
+    def send_trajectory(self, times, positions, velocities=None, **kwargs):
+        """Publish a desired trajectory built from arrays (kwargs: frame_id, joint)."""
+        msg = cv.trajectory_msg(times, positions, velocities, **kwargs)
+        self.traj_pub.publish(msg)
+        return msg
+
+    def wait_diag(self, pred, timeout=10.0, what='diagnostics'):
+        """Wait for a /diagnostics status of the controller satisfying ``pred``."""
+        def found():
+            for arr in self.diag.all():
+                for st in arr.status:
+                    if 'dlc_controller' in st.name and pred(st):
+                        return st
+            return None
+        return wait_for(found, timeout, what)

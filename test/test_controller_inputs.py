@@ -1,0 +1,151 @@
+"""Controller node over real topics: input gates, joint mapping, idle, watchdog."""
+
+from controller_support import FakeRobot, make_controller
+from diagnostic_msgs.msg import DiagnosticStatus
+from harness import wait_for
+import numpy as np
+import pytest
+
+from dlc_ros.core.config import ControllerConfig
+from dlc_ros.core.controller import DeepJacobianController
+from sim_bridge.ur5e_kinematics import JOINT_NAMES, tool0_position
+
+pytestmark = pytest.mark.ros
+
+ERROR, WARN = DiagnosticStatus.ERROR, DiagnosticStatus.WARN
+
+
+@pytest.fixture
+def rig(ros):
+    node = make_controller(ros)
+    robot = FakeRobot(ros)
+    robot.wait_connected()
+    robot.send()  # first state: no dt yet
+    return node, robot
+
+
+def _assert_zero(cmd):
+    assert cmd.shape == (6,)
+    np.testing.assert_array_equal(cmd, np.zeros(6))
+
+
+def test_idle_holds_position(rig):
+    node, robot = rig
+    _assert_zero(robot.send())
+    assert node.board.status == ('OK', 'idle: no trajectory received, holding position')
+    robot.wait_diag(lambda st: st.level == DiagnosticStatus.OK and 'idle' in st.message
+                    and st.hardware_id == 'ur5e')
+
+
+def test_steps_match_the_core_with_reordered_and_extra_joints(rig):
+    node, robot = rig
+    x0 = tool0_position(robot.q)
+    goal = x0 + [0.0, 0.0, 0.002]
+    robot.send_trajectory([0.0], [goal])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    ref = DeepJacobianController(ControllerConfig(), 3, 3)
+    names = ['gripper_joint', 'wrist_3_joint', 'elbow_joint', 'shoulder_pan_joint',
+             'wrist_1_joint', 'shoulder_lift_joint', 'wrist_2_joint']
+    qdot = np.zeros(6)
+    for k in range(3):
+        cmd = robot.send(qdot=qdot, names=names)
+        x = tool0_position(robot.q)
+        if k == 0:
+            ref.reset(x)
+        res = ref.step(robot.q[:3], qdot[:3], x, goal, np.zeros(3), 0.002, 0.002 * k)
+        assert res.ok
+        np.testing.assert_allclose(cmd[:3], res.qdot, rtol=1e-12, atol=1e-15)
+        np.testing.assert_array_equal(cmd[3:], 0.0)
+        assert np.any(cmd[:3] != 0.0)
+        qdot = cmd
+        robot.q = robot.q + cmd * 0.002
+    np.testing.assert_allclose([robot.desired.last().point.x, robot.desired.last().point.z],
+                               [goal[0], goal[2]])
+    assert robot.desired.last().header.frame_id == 'base'
+
+
+def test_missing_joint_gives_zero_and_error_then_recovers(rig):
+    node, robot = rig
+    robot.send_trajectory([0.0], [tool0_position(robot.q)])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    _assert_zero(robot.send(names=[n for n in JOINT_NAMES if n != 'elbow_joint']))
+    assert node.board.status[0] == 'ERROR'
+    robot.wait_diag(lambda st: st.level == ERROR and 'elbow_joint' in st.message,
+                    what='ERROR naming the missing joint')
+    robot.send()
+    assert node.board.status[0] in ('OK', 'WARN')
+    assert node.board.counter('rejected_joint_states') == 1
+
+
+@pytest.mark.parametrize('where', ['position', 'velocity', 'pose'])
+def test_non_finite_input_gives_zero_and_error(rig, where):
+    node, robot = rig
+    robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    assert np.any(robot.send() != 0.0)
+    if where == 'position':
+        q = robot.q.copy()
+        q[1] = np.nan
+        cmd = robot.send(q=q, x=tool0_position(robot.q))
+    elif where == 'velocity':
+        cmd = robot.send(qdot=[0.0, 0.0, np.inf, 0.0, 0.0, 0.0])
+    else:
+        robot.pose_pub.publish(robot.pose(robot.t + 0.001, [np.nan, 0.0, 0.0]))
+        cmd = np.array(wait_for(lambda: robot.commands.last() if node.board.counter(
+            'rejected_poses') else None, 5, 'pose rejected').data)
+    _assert_zero(cmd)
+    robot.wait_diag(lambda st: st.level == ERROR and 'non-finite' in st.message,
+                    what='ERROR for non-finite input')
+    assert np.any(robot.send() != 0.0)  # the node kept running
+    assert node.board.status[0] != 'ERROR'
+
+
+def test_bad_dt_gives_zero_and_warn(rig):
+    node, robot = rig
+    robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    assert np.any(robot.send() != 0.0)
+    _assert_zero(robot.send(stamp=robot.t))  # repeated stamp: dt = 0
+    _assert_zero(robot.send(stamp=robot.t - 0.01))  # backwards
+    assert node.board.counter('rejected_dt') == 2
+    _assert_zero(robot.send(dt=1.0))  # gap > dt_max
+    assert 'dt_max' in node.board.status[1]
+    robot.wait_diag(lambda st: st.level == WARN and 'dt' in st.message)
+    assert np.any(robot.send() != 0.0)
+
+
+def test_pose_synchronisation_and_stale_pose(rig):
+    node, robot = rig
+    robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    # joint state first: the controller waits for the pose with the same stamp
+    assert np.any(robot.send(pose_first=False) != 0.0)
+    # poses stop: each joint state waits, and is stepped when the next one comes
+    # with the latest pose, which ages until it is stale (pose_max_age 0.05 s)
+    n = len(robot.commands)
+    for _ in range(3):
+        robot.t += 0.03
+        robot.js_pub.publish(robot.joint_state(robot.t, robot.q, np.zeros(6)))
+    wait_for(lambda: len(robot.commands) >= n + 2, 5, 'two flushed steps')
+    cmds = [np.array(m.data) for m in robot.commands.all()[n:]]
+    assert np.any(cmds[0] != 0.0)  # pose 0.03 s old: still used
+    _assert_zero(cmds[1])  # 0.06 s old: stale
+    assert 'older than the joint state' in node.board.status[1]
+    assert node.board.status[0] == 'WARN'
+    robot.send()  # may first flush the waiting state with the stale pose
+    assert np.any(robot.send() != 0.0)
+
+
+def test_watchdog_publishes_zero_and_warns(ros):
+    node = make_controller(ros, joint_state_timeout=0.3)
+    robot = FakeRobot(ros)
+    robot.wait_connected()
+    robot.send()
+    robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    assert np.any(robot.send() != 0.0)
+    st = robot.wait_diag(lambda st: st.level == WARN and 'no joint state' in st.message,
+                         what='watchdog WARN')
+    assert 'watchdog' in st.message
+    _assert_zero(np.array(robot.commands.last().data))
+    assert node.board.counter('watchdog_zeros') >= 1
