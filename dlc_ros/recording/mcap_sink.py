@@ -42,6 +42,7 @@ class McapSink:
         self._writer = Writer(self._file, chunk_size=chunk_size,
                               compression=COMPRESSION[compression])
         self._writer.start(profile=Profile.ROS2, library=LIBRARY)
+        self._file.flush()  # the header is on disk from the start
         self._lock = threading.Lock()
         self._schemas = {}
         self._channels = {}  # id -> topic
