@@ -47,26 +47,25 @@ def build_parser():
     return parser
 
 
-def _meta_float(meta, key, cast=float):
+def _meta_number(meta, key, cast=float):
     value = meta.get(key)
     if value in (None, ''):
         return None
     try:
-        return cast(float(value)) if cast is int else cast(value)
+        return cast(float(value))
     except ValueError:
         raise ValueError(f"metadata '{key}' = {value!r} is not a number") from None
 
 
-def settings(args, meta):
-    """Merge CLI options over the file's metadata; return a dict of lap settings."""
+def settings(meta, lap_start=None, lap_period=None, laps=None, bound=None, variant=None):
+    """Merge explicit options over the file's metadata; return the lap settings dict."""
     out = {
-        'lap_start': args.lap_start if args.lap_start is not None
-        else _meta_float(meta, 'lap_start'),
-        'lap_period': args.lap_period if args.lap_period is not None
-        else _meta_float(meta, 'lap_period'),
-        'laps': args.laps if args.laps is not None else _meta_float(meta, 'laps', int),
-        'bound': args.bound if args.bound is not None else _meta_float(meta, 'bound'),
-        'variant': args.variant or meta.get('variant') or None,
+        'lap_start': lap_start if lap_start is not None else _meta_number(meta, 'lap_start'),
+        'lap_period': lap_period if lap_period is not None
+        else _meta_number(meta, 'lap_period'),
+        'laps': laps if laps is not None else _meta_number(meta, 'laps', int),
+        'bound': bound if bound is not None else _meta_number(meta, 'bound'),
+        'variant': variant or meta.get('variant') or None,
     }
     if out['bound'] is None:
         out['bound'] = DEFAULT_BOUND
@@ -110,15 +109,21 @@ def build_report(run, cfg):
             'topics': dict(sorted(run.counts.items())), **result}
 
 
-def run_report(path, out_dir, args, progress=None):
-    """Load, compute, write metrics.json and figures; return the metrics dict."""
+def run_report(path, out_dir, lap_start=None, lap_period=None, laps=None, bound=None,
+               variant=None, figures=True, progress=None):
+    """
+    Load ``path``, write ``out_dir``/metrics.json (and figures); return the metrics dict.
+
+    Options left None come from the file's ``dlc_ros`` metadata.  Raises
+    NotMcapError / ValueError with a message for unusable input.
+    """
     run = load_run(path, progress=progress)
     if not len(run.tracking):
         raise ValueError(f'{path} has no /dlc_controller/tracking_error messages to report on')
-    cfg = settings(args, run.metadata)
+    cfg = settings(run.metadata, lap_start, lap_period, laps, bound, variant)
     report = build_report(run, cfg)
     os.makedirs(out_dir, exist_ok=True)
-    if not args.no_figures:
+    if figures:
         from dlc_ros.report.figures import write_figures
         t0 = cfg['lap_start'] if cfg['lap_start'] is not None else float(run.tracking.t[0])
         bound = cfg['bound'] if cfg['variant'] != 'tracking' else None
@@ -152,7 +157,8 @@ def main(argv=None):
     args, _ = parse(build_parser(), argv)
     progress = None if args.quiet else Progress(args.mcap)
     try:
-        report = run_report(args.mcap, args.out, args, progress)
+        report = run_report(args.mcap, args.out, args.lap_start, args.lap_period, args.laps,
+                            args.bound, args.variant, not args.no_figures, progress)
     except (NotMcapError, ValueError, OSError, McapROS2DecodeError) as exc:
         print(f'report: error: {exc}', file=sys.stderr)
         return 1
