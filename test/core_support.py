@@ -1,0 +1,84 @@
+"""
+Teacher problem for the learning-core tests (and the baselines' tests).
+
+The true Jacobian is itself a column network of the paper's shape
+(teacher); the controller starts from the teacher's weights multiplied by
+(1 + perturbation * N(0, 1)).  The plant is kinematic,
+x+ = x + dt J_teacher(q) qdot, q+ = q + dt qdot, integrated by explicit
+Euler at the control period, with the measured joint velocity equal to the
+last command (an ideal velocity servo).
+"""
+
+import numpy as np
+
+from dlc_ros.core.network import ColumnNetworks
+
+Q0 = np.array([0.3, -0.8, 1.0])
+DT = 0.002
+
+
+def teacher_network(seed=3):
+    """Return the teacher network (m = p = 3, 3-24-24-24-3, sigmoid)."""
+    return ColumnNetworks(3, 3, (24, 24, 24), 'sigmoid', seed=seed)
+
+
+def perturbed_weights(teacher, perturbation, seed=100):
+    """Return the teacher's weights scaled elementwise by 1 + perturbation N(0, 1)."""
+    rng = np.random.default_rng(seed)
+    return {k: w * (1.0 + perturbation * rng.standard_normal(w.shape))
+            for k, w in teacher.get_weights().items()}
+
+
+def lemniscate(t, period, radius=0.05):
+    """
+    Return (x_d (3,), xdot_d (3,)) of a 3-D lemniscate starting at the origin.
+
+    Same family as the paper's Section 4 trajectory, constant angular rate.
+    """
+    r1 = np.array([1.0, 0.2, 0.5]) * radius
+    r2 = np.array([0.1, 0.5, 1.0]) * radius
+    w = 2.0 * np.pi / period
+    c, s = np.cos(w * t), np.sin(w * t)
+    den = 1.0 + s * s
+    f, g = c / den, c * s / den
+    df = (-s * den - 2.0 * s * c * c) / den ** 2
+    dg = ((c * c - s * s) * den - 2.0 * c * c * s * s) / den ** 2
+    return f * r1 + g * r2 - r1, (df * r1 + dg * r2) * w
+
+
+def closed_loop(controller, jacobian, laps=3, period=8.0, dt=DT, q0=Q0, radius=0.05,
+                x_offset=None):
+    """
+    Run the controller on the kinematic plant along the lemniscate.
+
+    jacobian(q) -> (3, 3) true Jacobian.  Returns a dict with per-lap RMS
+    and max of |x - x_d| (m), per-lap RMS of each module's estimated error
+    (laps, n-2), the statuses seen and the arrays 'dx' (steps, 3).
+    """
+    q = np.array(q0, dtype=float)
+    x = np.zeros(3) if x_offset is None else np.array(x_offset, dtype=float)
+    qdot = np.zeros(3)
+    controller.reset(x)
+    steps = int(round(laps * period / dt))
+    dxs = np.zeros((steps, 3))
+    est = []
+    statuses = set()
+    for i in range(steps):
+        t = i * dt
+        x_d, xdot_d = lemniscate(t, period, radius)
+        res = controller.step(q, qdot, x, x_d, xdot_d, dt, t)
+        statuses.add(res.status)
+        dxs[i] = x - x_d
+        est.append(np.linalg.norm(res.estimated_errors, axis=-1))
+        qdot = res.qdot
+        x = x + dt * (jacobian(q) @ qdot)
+        q = q + dt * qdot
+    per = steps // laps
+    norms = np.linalg.norm(dxs, axis=1)
+    est = np.array(est)
+    return dict(
+        rms=[float(np.sqrt(np.mean(norms[k * per:(k + 1) * per] ** 2))) for k in range(laps)],
+        max=[float(np.max(np.abs(dxs[k * per:(k + 1) * per]))) for k in range(laps)],
+        est_rms=np.array([np.sqrt(np.mean(est[k * per:(k + 1) * per] ** 2, axis=0))
+                          for k in range(laps)]),
+        statuses=statuses, dx=dxs)

@@ -1,0 +1,55 @@
+"""Region error eq17, saturation eq19, potentials eq11 / eq9ab, k_p ramp (Section 4)."""
+
+import numpy as np
+
+from dlc_ros.core.error_functions import (kp_ramp, region_error, region_error_derivative,
+                                          region_potential, saturation, tracking_potential)
+
+B, A = 0.001, 0.001
+
+
+def test_region_error_zero_inside_and_gradient_of_potential():
+    # P as written in eq11 has gradient xi / b^2 (the paper says xi; the factor is constant).
+    rng = np.random.default_rng(0)
+    for N in (2, 3):
+        dx = rng.uniform(-0.01, 0.01, (50, 3))
+        inside = np.abs(dx) < B
+        assert np.all(region_error(dx, B, N)[inside] == 0.0)
+        h = 1e-9
+        for i in range(3):
+            step = np.zeros(3)
+            step[i] = h
+            fd = (region_potential(dx + step, B, N) - region_potential(dx - step, B, N)) / (2 * h)
+            np.testing.assert_allclose(region_error(dx, B, N)[:, i], B * B * fd, rtol=1e-5,
+                                       atol=1e-9)
+
+
+def test_region_error_derivative_matches_finite_differences():
+    dx = np.linspace(-0.01, 0.01, 401)
+    dx = dx[np.abs(np.abs(dx) - B) > 1e-6]          # away from the kink at |dx| = b
+    for N in (2, 3, 4):
+        h = 1e-10
+        fd = (region_error(dx + h, B, N) - region_error(dx - h, B, N)) / (2 * h)
+        np.testing.assert_allclose(region_error_derivative(dx, B, N), fd, rtol=1e-5, atol=1e-6)
+
+
+def test_saturation_continuous_bounded_odd():
+    dx = np.linspace(-3 * A, 3 * A, 2001)
+    s = saturation(dx, A)
+    assert np.all(np.abs(s) <= 1.0)
+    np.testing.assert_allclose(saturation(-dx, A), -s)
+    assert np.max(np.abs(np.diff(s))) < 0.01          # no jump at |dx| = a
+    assert saturation(np.array([2 * A]), A)[0] == 1.0
+
+
+def test_tracking_potential():
+    assert tracking_potential(np.array([3.0, 4.0, 0.0])) == 12.5
+
+
+def test_kp_ramp_endpoints_and_monotone():
+    ts = np.linspace(-1.0, 25.0, 500)
+    k = np.array([kp_ramp(t, 0.01, 10.0, 20.0) for t in ts])
+    assert k[0] == 0.01 and k[-1] == 10.0
+    assert np.all(np.diff(k) >= 0.0)
+    assert abs(kp_ramp(10.0, 0.01, 10.0, 20.0) - 5.005) < 1e-12
+    assert kp_ramp(3.0, 10.0, 10.0, 20.0) == 10.0
