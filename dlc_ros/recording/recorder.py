@@ -109,6 +109,11 @@ class Recorder:
 
     # -- discovery ----------------------------------------------------------
     @property
+    def started(self):
+        """Tell whether start() opened the file."""
+        return self._sink is not None
+
+    @property
     def topics(self):
         """Topics subscribed so far."""
         return sorted(self._subs)

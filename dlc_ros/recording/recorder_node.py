@@ -93,8 +93,8 @@ def main(argv=None):
         print(f'recorder: {exc}', file=sys.stderr)
         return 1
     finally:
-        counts = recorder.stop()
-        print_counts(args.output, counts)
+        if recorder.started:
+            print_counts(args.output, recorder.stop())
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
