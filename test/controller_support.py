@@ -8,6 +8,8 @@ sends trajectories, and collects what the controller publishes.  Every
 without sleeping.
 """
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped
 from harness import Collector, wait_for
@@ -46,8 +48,8 @@ class FakeRobot:
         self.traj_pub = node.create_publisher(MultiDOFJointTrajectory,
                                               '/dlc_controller/trajectory', TRAJECTORY_PUB_QOS)
         self.commands, self.diag, self.desired = Collector(), Collector(), Collector()
-        node.create_subscription(Float64MultiArray, '/forward_velocity_controller/commands',
-                                 self.commands, qos)
+        self.cmd_sub = node.create_subscription(
+            Float64MultiArray, '/forward_velocity_controller/commands', self.commands, qos)
         node.create_subscription(DiagnosticArray, '/diagnostics', self.diag, qos)
         node.create_subscription(PointStamped, '/dlc_controller/desired_position',
                                  self.desired, qos)
@@ -55,12 +57,20 @@ class FakeRobot:
         self.t = 1.0
 
     def wait_connected(self, timeout=10.0):
-        """Wait until the controller matches our publishers and subscriptions."""
+        """Wait until the controller answers a first state (its 'first joint state')."""
         wait_for(lambda: self.js_pub.get_subscription_count() > 0
                  and self.pose_pub.get_subscription_count() > 0
                  and self.traj_pub.get_subscription_count() > 0
-                 and self.node.count_publishers('/forward_velocity_controller/commands') > 0,
+                 and self.cmd_sub.get_publisher_count() > 0,
                  timeout, 'controller discovery')
+        # matching is not symmetric in time: repeat a first state until it is answered
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                return self.send(timeout=0.5)
+            except AssertionError:
+                if time.monotonic() > deadline:
+                    raise
 
     def joint_state(self, t, q, qdot, names=JOINT_NAMES):
         """Build a JointState (names in the given order) at time t."""

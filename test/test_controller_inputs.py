@@ -20,7 +20,6 @@ def rig(ros):
     node = make_controller(ros)
     robot = FakeRobot(ros)
     robot.wait_connected()
-    robot.send()  # first state: no dt yet
     return node, robot
 
 
@@ -91,8 +90,9 @@ def test_non_finite_input_gives_zero_and_error(rig, where):
         cmd = robot.send(qdot=[0.0, 0.0, np.inf, 0.0, 0.0, 0.0])
     else:
         robot.pose_pub.publish(robot.pose(robot.t + 0.001, [np.nan, 0.0, 0.0]))
-        cmd = np.array(wait_for(lambda: robot.commands.last() if node.board.counter(
-            'rejected_poses') else None, 5, 'pose rejected').data)
+        wait_for(lambda: node.board.counter('rejected_poses') == 1
+                 and not any(robot.commands.last().data), 5, 'pose rejected, zero command')
+        cmd = np.array(robot.commands.last().data)
     _assert_zero(cmd)
     robot.wait_diag(lambda st: st.level == ERROR and 'non-finite' in st.message,
                     what='ERROR for non-finite input')
@@ -140,7 +140,6 @@ def test_watchdog_publishes_zero_and_warns(ros):
     node = make_controller(ros, joint_state_timeout=0.3)
     robot = FakeRobot(ros)
     robot.wait_connected()
-    robot.send()
     robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
     wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
     assert np.any(robot.send() != 0.0)
