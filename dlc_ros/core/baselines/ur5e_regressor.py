@@ -27,6 +27,11 @@ from sim_bridge.ur5e_kinematics import A, ALPHA, D, HOME_Q, link_frames
 PARAMETER_NAMES = ('a2', 'a3', 'd4', 'd5', 'd6')
 #: (kind, DH joint index i, 1-based) of each parameter.
 _PARAMETERS = (('a', 2), ('a', 3), ('d', 4), ('d', 5), ('d', 6))
+_IS_A = np.array([kind == 'a' for kind, _ in _PARAMETERS])
+#: Frame whose axis carries the length: x_i for a_i, z_{i-1} for d_i.
+_FRAME = np.array([i if kind == 'a' else i - 1 for kind, i in _PARAMETERS])
+#: _MOVES[j, k]: joint k + 1 moves parameter j's vector (a_i: k < i, d_i: k < i - 1).
+_MOVES = np.array([[1.0 if k < f else 0.0 for k in range(6)] for f in _FRAME])
 
 
 def true_parameters():
@@ -63,17 +68,14 @@ class UR5eRegressor:
         # Rotations do not depend on the lengths: the true table is used only
         # for its twists alpha; the translations are discarded.
         frames = link_frames(full_q, D, A, ALPHA)
-        axes_x = frames[:, :3, 0]
         axes_z = frames[:, :3, 2]
+        # a_i moves along x_i, d_i along z_{i-1} (frame _FRAME[j]).
+        vecs = np.where(_IS_A[:, None], frames[_FRAME, :3, 0], frames[_FRAME, :3, 2])
         m = self.num_joints
-        out = np.zeros((self.num_parameters, 3, m))
-        for j, (kind, i) in enumerate(_PARAMETERS):
-            # a_i moves with joints 1..i, d_i with joints 1..i-1.
-            vec = axes_x[i] if kind == 'a' else axes_z[i - 1]
-            last = i if kind == 'a' else i - 1
-            for k in range(min(last, m)):
-                out[j, :, k] = np.cross(axes_z[k], vec)
-        return out
+        # dvec/dq_k = z_{k-1} x vec for the joints k that move it (mask).
+        cols = np.cross(axes_z[None, :m, :], vecs[:, None, :])       # (n_theta, m, 3)
+        cols *= _MOVES[:, :m, None]
+        return cols.transpose(0, 2, 1)
 
     def jacobian(self, q, theta):
         """Return J_hat(q, theta) (3, m) for parameters theta (n_theta,)."""

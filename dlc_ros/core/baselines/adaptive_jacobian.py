@@ -1,0 +1,89 @@
+r"""
+A2: adaptive Jacobian control with known kinematic structure (kinematic level).
+
+Cheah, Liu & Slotine (2006), "Adaptive Jacobian tracking control of robots
+with uncertainties in kinematic, dynamic and actuator models", reduced to
+the kinematic level used by Matsuno & Cheah (eq00):
+
+.. math::
+
+    \dot q = \hat J^\dagger(q, \hat\theta)(\dot x_d - k_p \Delta x),\qquad
+    \dot{\hat\theta} = L\, Y^T(q, \dot q)\, \Delta x,
+
+with :math:`\hat J(q,\hat\theta)\dot q = Y(q,\dot q)\hat\theta` linear in the
+unknown link lengths theta (5,) = (a2, a3, d4, d5, d6)
+(:mod:`dlc_ros.core.baselines.ur5e_regressor`), Delta x = x - x_d (p,),
+L > 0 the adaptation gain (n_theta,) or scalar.
+
+Sign (Lyapunov): with Delta theta = theta - theta_hat and J_hat square and
+invertible, :math:`\Delta\dot x = J\dot q - \dot x_d = -k_p\Delta x +
+Y\Delta\theta`.  For :math:`V = \tfrac12\Delta x^T\Delta x +
+\tfrac12\Delta\theta^T L^{-1}\Delta\theta` the law above gives
+:math:`\dot V = -k_p \Delta x^T\Delta x \le 0`, so Delta x -> 0 (Barbalat)
+while theta_hat stays bounded.  The opposite sign makes V grow.
+
+Integration: explicit Euler at the control period, from the same theta_hat
+that produced the command.
+"""
+
+import numpy as np
+
+from dlc_ros.core.baselines.base import BaselineController
+from dlc_ros.core.baselines.ur5e_regressor import (PARAMETER_NAMES,
+                                                   regressor_from_basis, UR5eRegressor)
+
+
+class AdaptiveJacobianController(BaselineController):
+    """
+    Known-structure adaptive Jacobian controller for the UR5e's major joints.
+
+    ``initial_theta`` (5,) m: the initial length estimates (PARAMETER_NAMES
+    order); ``adaptation_gain`` L (scalar or (5,)) > 0; ``fixed_angles``: the
+    wrist angles assumed by the structure (default the home wrist angles).
+    """
+
+    name = 'A2_adaptive_jacobian'
+
+    def __init__(self, initial_theta, config=None, num_joints=3, task_dim=3,
+                 adaptation_gain=1000.0, fixed_angles=None):
+        """Build the regressor and set the initial estimates."""
+        super().__init__(config, num_joints, task_dim)
+        if task_dim != 3:
+            raise ValueError(f'the UR5e position regressor has task_dim 3, got {task_dim}')
+        self.regressor = UR5eRegressor(num_joints, fixed_angles)
+        self.theta = np.asarray(initial_theta, dtype=float).reshape(
+            self.regressor.num_parameters).copy()
+        gain = np.broadcast_to(np.asarray(adaptation_gain, dtype=float), self.theta.shape)
+        if not np.all(np.isfinite(gain)) or np.any(gain <= 0.0):
+            raise ValueError(f'adaptation_gain must be finite and > 0, got {adaptation_gain}')
+        self.adaptation_gain = gain.copy()
+        self._basis = None
+
+    def jacobian(self, q):
+        """Return J_hat(q, theta_hat) (3, m)."""
+        return self.regressor.jacobian(q, self.theta)
+
+    def parameters(self):
+        """Return [theta_hat (5,)]."""
+        return [self.theta]
+
+    def parameter_names(self):
+        """Return ['theta'] (norm of the length estimates, m)."""
+        return ['theta']
+
+    def set_parameters(self, arrays):
+        """Replace theta_hat."""
+        self.theta = np.asarray(arrays[0], dtype=float).reshape(self.theta.shape).copy()
+
+    def theta_dict(self):
+        """Return {name: estimate (m)} of the current length estimates."""
+        return dict(zip(PARAMETER_NAMES, self.theta.tolist()))
+
+    def _estimate(self, q, qdot, x, dt):
+        # One basis evaluation serves both the Jacobian and the regressor.
+        self._basis = self.regressor.basis(q)
+        return np.tensordot(self.theta, self._basis, axes=1)
+
+    def _learn(self, q, qdot, x, dx, J, dt):
+        Y = regressor_from_basis(self._basis, qdot)          # (3, n_theta)
+        return [self.theta + dt * self.adaptation_gain * (Y.T @ dx)]

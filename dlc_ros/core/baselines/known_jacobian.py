@@ -1,0 +1,40 @@
+r"""
+A0: known-Jacobian resolved-rate control (the ceiling; evaluation only).
+
+.. math::  \dot q = J^\dagger(q)\,(\dot x_d - k_p \Delta x),\qquad \Delta x = x - x_d
+
+with the TRUE position Jacobian J(q) (p, m) supplied by a callable: the
+simulator's ground truth (``/sim/jacobian``, :meth:`UR5eSim.jacobian`) or
+:func:`sim_bridge.ur5e_kinematics.position_jacobian`.  With J exact the
+closed loop is the linear error dynamics dx' = -k_p dx (Remark after
+Theorem 1 of Matsuno & Cheah: the first two terms of eq16 with J known).
+Nothing is learned.  J^+ is the core's damped pseudo-inverse.
+"""
+
+import numpy as np
+
+from dlc_ros.core.baselines.base import BaselineController
+
+
+class KnownJacobianController(BaselineController):
+    """
+    Resolved-rate control with the true Jacobian ``jacobian_fn(q) -> (p, m)``.
+
+    The callable is evaluated at the controller's joint angles q (m,); a
+    callable that reads the simulator's own state may ignore q.
+    """
+
+    name = 'A0_known_jacobian'
+    jacobian_is_input = True
+
+    def __init__(self, jacobian_fn, config=None, num_joints=3, task_dim=3):
+        """Keep the true-Jacobian callable and the shared settings."""
+        super().__init__(config, num_joints, task_dim)
+        if not callable(jacobian_fn):
+            raise TypeError('jacobian_fn must be callable: q (m,) -> J (p, m)')
+        self.jacobian_fn = jacobian_fn
+
+    def jacobian(self, q):
+        """Return the true Jacobian (p, m) from the callable."""
+        J = np.asarray(self.jacobian_fn(np.asarray(q, dtype=float)), dtype=float)
+        return J.reshape(self.task_dim, self.num_joints)

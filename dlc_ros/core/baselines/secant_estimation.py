@@ -1,0 +1,129 @@
+r"""
+A4: Jacobian estimation from measured increments (Broyden, RLS).
+
+Between two control steps the measured increments Delta x_meas (p,) =
+x_k - x_{k-1} and Delta q (m,) = q_k - q_{k-1} satisfy, to first order,
+Delta x_meas = J Delta q.  Two classic estimators of J from them
+(uncalibrated visual servoing: Hosoda & Asada 1994; Jagersand 1997):
+
+- Broyden's rank-one secant update (``method='broyden'``):
+
+  .. math:: \hat J \leftarrow \hat J + \gamma
+            \frac{(\Delta x_{meas} - \hat J\Delta q)\Delta q^T}{\lambda + \Delta q^T\Delta q}
+
+- recursive least squares with forgetting factor rho (``method='rls'``),
+  one covariance P (m, m) shared by the p rows:
+
+  .. math:: k = \frac{P\Delta q}{\rho + \Delta q^T P \Delta q},\quad
+            \hat J \leftarrow \hat J + (\Delta x_{meas} - \hat J\Delta q)k^T,\quad
+            P \leftarrow (P - k\Delta q^T P)/\rho
+
+  with trace(P) capped at ``covariance_limit`` (no wind-up without
+  excitation).
+
+The update runs at the start of a step with the newest measurement, then
+the control :math:`\dot q = \hat J^\dagger(\dot x_d - k_p\Delta x)` uses the
+updated estimate.  Increments with |Delta q| below ``min_increment`` carry
+no information and are skipped.  The estimate is local: it is what a
+numerical Jacobian estimator knows, not a function of q (``jacobian(q)``
+returns the current matrix for any q).
+"""
+
+import numpy as np
+
+from dlc_ros.core.baselines.base import BaselineController
+
+METHODS = ('broyden', 'rls')
+
+
+class SecantJacobianController(BaselineController):
+    """
+    Resolved-rate control with a Broyden or RLS Jacobian estimate.
+
+    ``initial_jacobian`` (p, m); ``method`` 'broyden' | 'rls'; Broyden gain
+    ``gamma`` in (0, 1] and regulariser ``regularization`` lambda (rad^2);
+    RLS ``forgetting`` rho in (0, 1], ``initial_covariance`` p0 (P = p0 I,
+    1/rad^2) and ``covariance_limit`` on trace(P).
+    """
+
+    def __init__(self, initial_jacobian, config=None, num_joints=3, task_dim=3,
+                 method='broyden', gamma=1.0, regularization=1e-9, forgetting=0.98,
+                 initial_covariance=1e6, covariance_limit=1e6, min_increment=1e-7):
+        """Set the initial estimate and the estimator's settings."""
+        super().__init__(config, num_joints, task_dim)
+        if method not in METHODS:
+            raise ValueError(f'method {method!r} is not one of {list(METHODS)}')
+        if not 0.0 < gamma <= 1.0:
+            raise ValueError(f'gamma must be in (0, 1], got {gamma}')
+        if not 0.0 < forgetting <= 1.0:
+            raise ValueError(f'forgetting must be in (0, 1], got {forgetting}')
+        if not (regularization >= 0.0 and initial_covariance > 0.0 and covariance_limit > 0.0):
+            raise ValueError('regularization must be >= 0, initial_covariance and '
+                             'covariance_limit > 0')
+        self.method = method
+        self.name = f'A4_{method}'
+        self.gamma, self.regularization = float(gamma), float(regularization)
+        self.forgetting = float(forgetting)
+        self.initial_covariance = float(initial_covariance)
+        self.covariance_limit = float(covariance_limit)
+        self.min_increment = float(min_increment)
+        self.J = np.asarray(initial_jacobian, dtype=float).reshape(
+            self.task_dim, self.num_joints).copy()
+        self.P = self.initial_covariance * np.eye(self.num_joints)
+        self._last = None
+        self._updated = False
+
+    def reset(self, x):
+        """Forget the previous sample (the next step only stores one)."""
+        self._last = None
+
+    def jacobian(self, q):
+        """Return the current estimate (p, m) (independent of q)."""
+        return self.J.copy()
+
+    def parameters(self):
+        """Return [J_hat (p, m)]."""
+        return [self.J]
+
+    def parameter_names(self):
+        """Return ['J']."""
+        return ['J']
+
+    def set_parameters(self, arrays):
+        """Replace J_hat (p, m)."""
+        self.J = np.asarray(arrays[0], dtype=float).reshape(self.J.shape).copy()
+
+    def _estimate(self, q, qdot, x, dt):
+        self._updated = False
+        last, self._last = self._last, (q.copy(), x.copy())
+        if last is None or not self.learning_enabled:
+            return self.J
+        dq, dxm = q - last[0], x - last[1]
+        if np.dot(dq, dq) < self.min_increment ** 2:
+            return self.J
+        new = self._broyden(dq, dxm) if self.method == 'broyden' else self._rls(dq, dxm)
+        if np.all(np.isfinite(new)):
+            self.J = new
+            self._updated = True
+        return self.J
+
+    def _learn(self, q, qdot, x, dx, J, dt):
+        # The estimate was already updated in _estimate; report it as learned.
+        return [self.J] if self._updated else None
+
+    def _broyden(self, dq, dxm):
+        resid = dxm - self.J @ dq
+        return self.J + self.gamma * np.outer(resid, dq) / (self.regularization + dq @ dq)
+
+    def _rls(self, dq, dxm):
+        Pdq = self.P @ dq
+        k = Pdq / (self.forgetting + dq @ Pdq)
+        resid = dxm - self.J @ dq
+        P = (self.P - np.outer(k, Pdq)) / self.forgetting
+        P = 0.5 * (P + P.T)                       # keep it symmetric against round-off
+        tr = np.trace(P)
+        if tr > self.covariance_limit:
+            P *= self.covariance_limit / tr
+        if np.all(np.isfinite(P)):
+            self.P = P
+        return self.J + np.outer(resid, k)

@@ -1,0 +1,112 @@
+r"""
+A3: single-layer network per Jacobian column with a Lyapunov update.
+
+In the style of Lyu & Cheah (2020), "Data-driven learning for robot control
+with unknown Jacobian" (Automatica): each column is linear in its weights,
+
+.. math::
+
+    \hat j_k(q) = \hat W_k \phi(q),\qquad
+    \hat J \dot q = \sum_k \hat W_k \phi(q) \dot q_k,\qquad
+    \dot{\hat W}_k = L\, \Delta x\, (\phi(q)\dot q_k)^T,
+
+with fixed features phi (h,) = [sigma(V q + c), 1] (V, c random and seeded:
+a one-hidden-layer network whose inner layer is frozen), W_k (p, h) and the
+control law of Matsuno & Cheah eq16a:
+:math:`\dot q = \hat J^\dagger \dot x_d - k_p \hat J^T \Delta x - k_s
+\hat J^\dagger \mathrm{sgn}(\Delta x)`.
+
+Sign (Lyapunov): with :math:`\dot x = \sum_k W_k\phi\dot q_k + \epsilon` and
+Delta W_k = W_k - W_hat_k, eq16a gives
+:math:`\Delta\dot x = -k_p\hat J\hat J^T\Delta x - k_s\mathrm{sgn}(\Delta x)
++ \sum_k \Delta W_k\phi\dot q_k + \epsilon`; for
+:math:`V = \tfrac12|\Delta x|^2 + \sum_k \mathrm{tr}(\Delta W_k^T\Delta W_k)/(2L)`
+the law cancels the Delta W terms, leaving
+:math:`\dot V = -k_p|\hat J^T\Delta x|^2 - k_s|\Delta x|_1 + \Delta x^T\epsilon`.
+"""
+
+import numpy as np
+
+from dlc_ros.core.activations import get_activation
+from dlc_ros.core.baselines.base import BaselineController
+from dlc_ros.core.control_law import control_command
+from dlc_ros.core.error_functions import sign
+
+
+class SingleLayerController(BaselineController):
+    """
+    One linear-in-weights layer per column over fixed random features.
+
+    ``num_features`` h - 1 random sigmoid units plus a constant; inner
+    weights V ~ N(0, feature_scale^2), offsets c ~ U(-pi, pi) feature_scale,
+    seeded by ``seed``.  ``adaptation_gain`` L > 0 (1/(m s) scale, see the update law).
+    Output weights start at zero unless given (or fitted with :meth:`fit`).
+    """
+
+    name = 'A3_single_layer'
+
+    def __init__(self, config=None, num_joints=3, task_dim=3, num_features=64,
+                 feature_scale=1.0, adaptation_gain=10.0, seed=0, activation='sigmoid'):
+        """Draw the fixed features and zero the output weights."""
+        super().__init__(config, num_joints, task_dim)
+        if num_features < 2:
+            raise ValueError(f'num_features must be >= 2, got {num_features}')
+        if not adaptation_gain > 0.0:
+            raise ValueError(f'adaptation_gain must be > 0, got {adaptation_gain}')
+        rng = np.random.default_rng(seed)
+        self.sigma, _ = get_activation(activation)
+        self.V = rng.normal(0.0, feature_scale, (num_features - 1, self.num_joints))
+        self.c = rng.uniform(-np.pi, np.pi, num_features - 1) * feature_scale
+        self.adaptation_gain = float(adaptation_gain)
+        self.W = np.zeros((self.num_joints, self.task_dim, num_features))   # W_k = W[k]
+        self._phi = None
+
+    def features(self, q):
+        """Return phi(q) (h,) = [sigma(V q + c), 1]."""
+        return np.append(self.sigma(self.V @ np.asarray(q, dtype=float) + self.c), 1.0)
+
+    def jacobian(self, q):
+        """Return J_hat(q) (p, m), column k = W_k phi(q)."""
+        return (self.W @ self.features(q)).T
+
+    def parameters(self):
+        """Return [W (m, p, h)]."""
+        return [self.W]
+
+    def parameter_names(self):
+        """Return ['W']."""
+        return ['W']
+
+    def set_parameters(self, arrays):
+        """Replace the output weights W (m, p, h)."""
+        self.W = np.asarray(arrays[0], dtype=float).reshape(self.W.shape).copy()
+
+    def fit(self, q, qdot, xdot, ridge=1e-6):
+        """
+        Least-squares fit of W to samples: q, qdot (K, m), xdot (K, p).
+
+        Minimises sum |xdot - J_hat(q) qdot|^2 + ridge |W|^2 (offline
+        pre-training on the same data as the deep network); returns the RMS
+        residual (m/s).
+        """
+        q, qdot, xdot = (np.asarray(a, dtype=float) for a in (q, qdot, xdot))
+        phi = np.append(self.sigma(q @ self.V.T + self.c), np.ones((len(q), 1)), axis=1)
+        # xdot = sum_k W_k phi qdot_k = Theta^T r with r = kron(qdot, phi) (K, m h).
+        r = (qdot[:, :, None] * phi[:, None, :]).reshape(len(q), -1)
+        A = r.T @ r + ridge * np.eye(r.shape[1])
+        theta = np.linalg.solve(A, r.T @ xdot)                   # (m h, p)
+        self.W = theta.reshape(self.num_joints, -1, self.task_dim).transpose(0, 2, 1).copy()
+        resid = xdot - r @ theta
+        return float(np.sqrt(np.mean(np.sum(resid ** 2, axis=1))))
+
+    def _estimate(self, q, qdot, x, dt):
+        self._phi = self.features(q)
+        return (self.W @ self._phi).T
+
+    def _command(self, J, J_pinv, x_d, xdot_d, dx, kp):
+        return control_command(J, J_pinv, xdot_d, dx, sign(dx), kp, self.config.ks)
+
+    def _learn(self, q, qdot, x, dx, J, dt):
+        # W_k += dt L dx (phi qdot_k)^T for every column k at once.
+        rate = dx[None, :, None] * (qdot[:, None, None] * self._phi[None, None, :])
+        return [self.W + dt * self.adaptation_gain * rate]

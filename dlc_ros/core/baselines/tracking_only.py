@@ -1,0 +1,112 @@
+r"""
+A5: the deep column network learning from the tracking error only.
+
+The same per-column network as the deep controller (eq000, eq0000;
+:class:`dlc_ros.core.network.ColumnNetworks`), but without the
+estimated-error modules or their observers (eq1, eq9, eq10): every layer
+is updated from the tracking error term E alone (E = Delta x for the
+tracking variant, the region error Delta xi for the region variant, as in
+eq25/eq261 vs eq25a/eq261a):
+
+- output layer W_n: eq261 / eq261a (``update_laws.output_layer_rate``);
+- layer n-1: eq25 / eq25a (``update_laws.input_layer_rate``);
+- layers l < n-1: the eq25 term back-propagated through the network,
+
+  .. math::
+
+      \delta_{n-1,k} = \Phi'^T_{n-1,k} \hat W^T_{nk} E,\quad
+      \delta_{lk} = \sigma'(u_{lk}) \odot \hat W^T_{l+1,k}\delta_{l+1,k},\quad
+      \dot{\hat W}_{lk} = \alpha(\delta_{lk} z^T_{l-1,k} - \beta\|E\|\hat W_{lk})
+
+  i.e. the gradient of E^T J_hat(q) qdot in W_lk, which for l = n-1 is
+  exactly eq25's first term.
+
+Gains: alpha_tracking_input / beta_tracking_input for every layer below
+the output, alpha_tracking_output / beta_tracking_output for it, all
+scaled by eta as in the core (``eta_mode``).  Control law eq16 / eq16a.
+The estimated-error heads Wo stay in the network (so weights files of the
+deep controller load) but are unused.
+"""
+
+import numpy as np
+
+from dlc_ros.core.baselines.base import BaselineController
+from dlc_ros.core.control_law import control_command, error_terms
+from dlc_ros.core.network import ColumnNetworks
+from dlc_ros.core.update_laws import input_layer_rate, output_layer_rate
+from dlc_ros.core.weights_io import load_weights, save_weights
+
+
+class TrackingOnlyDeepController(BaselineController):
+    """Deep column network, all layers updated by the tracking error (A5)."""
+
+    name = 'A5_tracking_only'
+
+    def __init__(self, config=None, num_joints=3, task_dim=3):
+        """Create the network (random, seeded by config.init_seed)."""
+        super().__init__(config, num_joints, task_dim)
+        c = self.config
+        self.network = ColumnNetworks(self.num_joints, self.task_dim, c.hidden_sizes,
+                                      c.activation, c.init_seed, c.init_scale)
+        self.learning_enabled = c.learning_enabled
+        self._cache = None
+        self._E = None
+
+    def jacobian(self, q):
+        """Return J_hat(q) (p, m) (eq0000)."""
+        return self.network.jacobian(np.asarray(q, dtype=float))
+
+    def parameters(self):
+        """Return the layer weights W_1..W_n (the unused heads Wo excluded)."""
+        return list(self.network.W)
+
+    def parameter_names(self):
+        """Return ['W1', ..., 'Wn']."""
+        return [f'W{i + 1}' for i in range(self.network.num_layers)]
+
+    def set_parameters(self, arrays):
+        """Replace W_1..W_n."""
+        self.network.W = [np.array(a, dtype=float) for a in arrays]
+
+    def save(self, path, metadata=None):
+        """Write a weights file (dlc_ros.core.weights_io format)."""
+        meta = {'variant': self.config.variant, 'baseline': self.name}
+        meta.update(metadata or {})
+        return save_weights(path, self.network, meta)
+
+    def load(self, path):
+        """Load a weights file (e.g. the deep controller's pre-trained weights)."""
+        meta = load_weights(path, self.network)
+        self.fault = ''
+        return meta
+
+    def _estimate(self, q, qdot, x, dt):
+        self._cache = self.network.forward(q)
+        return self._cache.jacobian
+
+    def _command(self, J, J_pinv, x_d, xdot_d, dx, kp):
+        c = self.config
+        E, S = error_terms(dx, c.variant, c.region_bound, c.sat_width, c.region_exponent)
+        self._E = E
+        return control_command(J, J_pinv, xdot_d, E, S, kp, c.ks)
+
+    def _learn(self, q, qdot, x, dx, J, dt):
+        c, net, cache, E = self.config, self.network, self._cache, self._E
+        n = net.num_layers
+        W = net.W
+        rates = [None] * n
+        rates[n - 1] = output_layer_rate(W[n - 1], cache.z[n - 1], cache.dz[n - 1],
+                                         cache.u[n - 1], qdot, E, c.alpha_tracking_output,
+                                         c.beta_tracking_output)
+        rates[n - 2] = input_layer_rate(W[n - 2], W[n - 1], cache.z[n - 2], cache.dz[n - 1],
+                                        qdot, E, c.alpha_tracking_input, c.beta_tracking_input)
+        leak = c.beta_tracking_input * np.sqrt(np.dot(E, E))
+        delta = cache.dz[n - 1] * qdot[:, None] * np.matmul(E, W[n - 1])     # (m, h_{n-1})
+        for i in range(n - 3, -1, -1):                 # weight W[i] feeds u[i + 1]
+            delta = cache.dz[i + 1] * np.einsum('kab,ka->kb', W[i + 1], delta)
+            z_prev = cache.z[i]
+            grad = (delta[:, :, None] * (z_prev[None, None, :] if z_prev.ndim == 1
+                                         else z_prev[:, None, :]))
+            rates[i] = c.alpha_tracking_input * (grad - leak * W[i])
+        gain = dt * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
+        return [w + gain * r for w, r in zip(W, rates)]

@@ -1,0 +1,68 @@
+"""A2 adaptive Jacobian control (Cheah et al. 2006): convergence and the Lyapunov sign."""
+
+from baselines_support import Recorder, ur5e_jacobian
+from core_support import closed_loop
+import numpy as np
+import pytest
+
+from dlc_ros.core.baselines import AdaptiveJacobianController
+from dlc_ros.core.baselines.ur5e_regressor import true_parameters
+from dlc_ros.core.config import ControllerConfig
+
+GAIN = 1000.0
+
+
+def wrong_lengths(seed=0, error=0.3):
+    """Return the published lengths each off by +-30 % (seeded signs)."""
+    rng = np.random.default_rng(seed)
+    return true_parameters() * (1.0 + error * rng.choice([-1.0, 1.0], 5))
+
+
+class FlippedSign(AdaptiveJacobianController):
+    """The same controller with the adaptation sign reversed (must fail)."""
+
+    def _learn(self, *args):
+        new = super()._learn(*args)[0]
+        return [2.0 * self.theta - new]
+
+
+def lyapunov(out, thetas):
+    """Return V_k = |dx_k|^2 / 2 + |theta - theta_hat_k|^2 / (2 L) along a run."""
+    dtheta = true_parameters() - np.array(thetas)
+    return 0.5 * np.sum(out['dx'] ** 2, axis=1) + 0.5 * np.sum(dtheta ** 2, axis=1) / GAIN
+
+
+def run(cls, learning=True, laps=4):
+    ctrl = cls(wrong_lengths(), ControllerConfig.tracking(), adaptation_gain=GAIN)
+    ctrl.learning_enabled = learning
+    rec = Recorder(ctrl, 'theta')
+    return closed_loop(rec, ur5e_jacobian, laps=laps, period=4.0), rec.history, ctrl
+
+
+def test_adaptation_removes_the_error_of_wrong_link_lengths():
+    out, _, ctrl = run(AdaptiveJacobianController, laps=3)
+    frozen, _, _ = run(AdaptiveJacobianController, learning=False, laps=1)
+    assert out['rms'][-1] < 0.15e-3
+    assert out['rms'][-1] < 0.1 * frozen['rms'][-1]
+    assert out['rms'][-1] < 0.3 * out['rms'][0]
+    assert out['statuses'] <= {'OK', 'WARN'}
+    assert set(ctrl.theta_dict()) == {'a2', 'a3', 'd4', 'd5', 'd6'}
+
+
+def test_lyapunov_function_does_not_increase_and_flipped_sign_makes_it_grow():
+    out, thetas, _ = run(AdaptiveJacobianController, laps=1)
+    V = lyapunov(out, thetas)
+    # dV/dt = -k_p |dx|^2 in continuous time; explicit Euler adds O(dt^2)
+    # per step, visible only while dx is still ~0 at the start.
+    rises = np.diff(V)
+    assert np.sum(rises[rises > 0.0]) < 1e-3 * V[0]
+    assert V[-1] < 0.5 * V[0]
+    bad, bad_thetas, _ = run(FlippedSign, laps=1)
+    bad_rises = np.diff(lyapunov(bad, bad_thetas))
+    assert np.sum(bad_rises[bad_rises > 0.0]) > 100.0 * V[0]
+    assert bad['rms'][-1] > out['rms'][-1]
+
+
+def test_gain_must_be_positive():
+    with pytest.raises(ValueError, match='adaptation_gain'):
+        AdaptiveJacobianController(true_parameters(), adaptation_gain=-1.0)
