@@ -134,3 +134,28 @@ class FakeRobot:
                         return st
             return None
         return wait_for(found, timeout, what)
+
+
+def pretrain_near_home(path, samples=600, epochs=200, seed=0):
+    """
+    Pre-train the paper's network near home on exact UR5e kinematics; write ``path``.
+
+    Dataset: q = home +- 0.15 rad on the 3 major axes (wrists at home), random
+    qdot, xdot = J(q) qdot from ``ur5e_kinematics`` (Section 4's pre-training,
+    with a known plant standing in for collected data).  Returns the final loss.
+    """
+    from dlc_ros.core.config import ControllerConfig
+    from dlc_ros.core.controller import DeepJacobianController
+    from dlc_ros.core.dataset import make_dataset
+    from dlc_ros.core.pretrain import pretrain
+    from sim_bridge.ur5e_kinematics import position_jacobian
+
+    rng = np.random.default_rng(seed)
+    qs = HOME_Q[:3] + rng.uniform(-0.15, 0.15, (samples, 3))
+    qd = rng.normal(0.0, 0.3, (samples, 3))
+    xd = np.array([position_jacobian(np.r_[q, HOME_Q[3:]])[:, :3] @ v for q, v in zip(qs, qd)])
+    ctrl = DeepJacobianController(ControllerConfig(), 3, 3)
+    result = pretrain(ctrl.network, make_dataset(qs, qd, xd), epochs=epochs,
+                      learning_rate=1e-2, seed=seed)
+    ctrl.save(path, {'source': 'test pretrain near home'})
+    return result.final_loss

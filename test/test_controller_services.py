@@ -139,5 +139,3 @@ def test_help_answers():
         with pytest.raises(SystemExit) as exc:
             mod.main(['--help'])
         assert exc.value.code == 0
-
-
