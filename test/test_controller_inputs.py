@@ -148,3 +148,53 @@ def test_watchdog_publishes_zero_and_warns(ros):
     assert 'watchdog' in st.message
     _assert_zero(np.array(robot.commands.last().data))
     assert node.board.counter('watchdog_zeros') >= 1
+
+
+def test_outputs_are_stamped_and_labelled(ros):
+    from geometry_msgs.msg import Vector3Stamped
+    from harness import Collector
+    from std_msgs.msg import Float64MultiArray
+    node = make_controller(ros)
+    robot = FakeRobot(ros)
+    got = {name: Collector() for name in ('l1', 'l2', 'error', 'state')}
+    for name, topic, kind in (('l1', '/dlc_controller/estimated_error/l1', Vector3Stamped),
+                              ('l2', '/dlc_controller/estimated_error/l2', Vector3Stamped),
+                              ('error', '/dlc_controller/tracking_error', Vector3Stamped),
+                              ('state', '/dlc_controller/learning_state', Float64MultiArray)):
+        robot.node.create_subscription(kind, topic, got[name], 10)
+    robot.wait_connected()
+    wait_for(lambda: all(robot.node.count_publishers(t) for t in (
+        '/dlc_controller/estimated_error/l2', '/dlc_controller/learning_state')), 5, 'graph')
+    robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    wait_for(lambda: bool(np.any(robot.send() != 0.0)) and all(len(c) for c in got.values()),
+             5, 'one step on every output')
+    state = got['state'].last()
+    assert [d.label for d in state.layout.dim] == node.core.learning_state_labels()
+    assert len(state.data) == len(state.layout.dim) and 'kp' in node.core.learning_state_labels()
+    err = got['error'].last()
+    assert err.header.frame_id == 'base'
+    assert err.header.stamp == robot.desired.last().header.stamp
+    assert abs(err.vector.z + 0.001) < 1e-9  # x - x_d
+
+
+def test_non_finite_core_result_gives_zero_and_error_until_reset(ros):
+    from std_srvs.srv import Trigger
+    node = make_controller(ros)
+    robot = FakeRobot(ros)
+    robot.wait_connected()
+    robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    assert np.any(robot.send() != 0.0)
+    with node._lock:
+        node.core.network.W[1][0, 0, 0] = np.nan  # a diverged weight
+    _assert_zero(robot.send())
+    _assert_zero(robot.send())
+    assert node.board.status[0] == 'ERROR'
+    robot.wait_diag(lambda st: st.level == ERROR, what='ERROR for non-finite weights')
+    client = robot.node.create_client(Trigger, '/dlc_controller/reset_learning')
+    assert client.wait_for_service(timeout_sec=5.0)
+    fut = client.call_async(Trigger.Request())
+    wait_for(fut.done, 5.0, 'reset_learning')
+    assert fut.result().success
+    assert np.any(robot.send() != 0.0)

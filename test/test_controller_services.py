@@ -139,3 +139,17 @@ def test_help_answers():
         with pytest.raises(SystemExit) as exc:
             mod.main(['--help'])
         assert exc.value.code == 0
+
+
+def test_autosave_at_shutdown(ros, tmp_path):
+    path = tmp_path / 'auto.npz'
+    node = make_controller(ros, autosave_path=str(path))
+    ros.executor.remove_node(node)
+    node.destroy_node()
+    ros._nodes.remove(node)
+    assert path.exists()
+    node2 = make_controller(ros, weights_file=str(path), init_seed=3)
+    q = [0.1, 0.2, 0.3]
+    from dlc_ros.core.controller import DeepJacobianController
+    ref = DeepJacobianController(node2.config.replace(init_seed=0), 3, 3)
+    np.testing.assert_array_equal(node2.core.jacobian(q), ref.jacobian(q))
