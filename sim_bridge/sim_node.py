@@ -1,13 +1,260 @@
-"""MuJoCo UR5e simulator node (executable ``sim``)."""
+"""
+MuJoCo UR5e simulator node (executable ``sim``), DESIGN.md sections 2 and 3.
 
+Publishes ``/joint_states``, ``/tcp_pose_broadcaster/pose`` (frame ``base``),
+``/clock``, ``/sim/jacobian`` (3x6, evaluation only) every control period and
+``/diagnostics`` every ``diagnostics_period``; subscribes
+``/forward_velocity_controller/commands`` (6 joint velocities, UR order).
+All stamps are simulated time (step count x period) whatever
+``use_sim_time`` says, so the node is its own time source.
+
+Modes:
+
+* ``realtime``: a wall-clock timer steps and publishes at ``publish_rate``;
+  late ticks are caught up (at most 5 periods at once, then the schedule is
+  re-based and diagnostics WARN).
+* ``lockstep``: after each publish the node waits for a command; the command
+  callback itself steps one period and publishes (no timer in the loop).  An
+  invalid command still advances, holding the previous command, as time does
+  on the robot.  With no command for ``lockstep_timeout`` s of wall time the
+  node advances anyway (diagnostics WARN), except before the first command
+  (``lockstep_wait_for_first_command``), when it re-publishes the initial
+  state so a late controller finds it.  Same commands in, same states out.
+
+Commands follow forward_velocity_controller: a message with the wrong
+length or a non-finite value is dropped whole (throttled error, WARN on
+/diagnostics) and the last valid command is held; values beyond pi rad/s are
+clamped by the core.  Service ``~/reset`` (std_srvs/Trigger) puts the arm
+back at ``initial_positions`` at rest, keeping the clock running.
+"""
+
+import argparse
 import sys
+import time
 
-from dlc_ros.cli import not_implemented
+import numpy as np
+import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import SetParametersResult
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from dlc_ros.cli import parse
+from sim_bridge import sim_messages as sm
+from sim_bridge.sim_core import UR5eSim
+from sim_bridge.sim_params import check
+from sim_bridge.sim_ros_params import declare_all
+
+COMMAND_TOPIC = '/forward_velocity_controller/commands'
+MAX_CATCH_UP = 5
+
+
+class SimNode(Node):
+    """ROS 2 front end of :class:`sim_bridge.sim_core.UR5eSim`."""
+
+    def __init__(self, node_name='sim', *, context=None, parameter_overrides=None,
+                 **kwargs):
+        super().__init__(node_name, context=context,
+                         parameter_overrides=parameter_overrides, **kwargs)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.p = declare_all(self)
+        self._period_ns = int(round(1e9 / self.p['publish_rate']))
+        self.sim = UR5eSim(self.p['initial_positions'], self._period_ns * 1e-9,
+                           self.p['physics_timestep'], self.p['pose_noise_std'],
+                           self.p['pose_delay_steps'], self.p['seed'])
+        self._drop_rng = np.random.default_rng(self.p['seed'] + 1)
+        self.lockstep = self.p['mode'] == 'lockstep'
+        self._group = MutuallyExclusiveCallbackGroup()
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self._pub_js = self.create_publisher(sm.JointState, '/joint_states', qos)
+        self._pub_pose = self.create_publisher(sm.PoseStamped, '/tcp_pose_broadcaster/pose', qos)
+        self._pub_clock = self.create_publisher(sm.Clock, '/clock', qos)
+        self._pub_jac = self.create_publisher(sm.Float64MultiArray, '/sim/jacobian', qos)
+        self._pub_diag = self.create_publisher(sm.DiagnosticArray, '/diagnostics', qos)
+        self._msg_js = sm.new_joint_state(self.sim.joint_names)
+        self._msg_pose, self._msg_clock = sm.new_pose(), sm.new_clock()
+        self._msg_jac = sm.new_jacobian()
+        self._counts = dict(commands=0, dropped=0, lockstep_timeouts=0, overruns=0,
+                            pose_dropped=0, command_timeouts=0)
+        self._window = dict(self._counts)
+        self._last_drop_reason = ''
+        self._got_command = False
+        self._last_command_step = 0
+        self._timed_out = False
+        self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command, qos,
+                                 callback_group=self._group)
+        self.create_service(Trigger, '~/reset', self._on_reset, callback_group=self._group)
+        self._diag_wall = (time.monotonic(), 0)
+        self.create_timer(self.p['diagnostics_period'], self._publish_diagnostics,
+                          callback_group=self._group)
+        self._publish_state()
+        if self.lockstep:
+            tick = min(self.p['lockstep_timeout'] / 2.0, 0.05)
+            self.create_timer(tick, self._on_lockstep_watchdog, callback_group=self._group)
+        else:
+            self._rt_origin = (time.monotonic(), self.sim.step_count)
+            self.create_timer(self._period_ns * 1e-9, self._on_realtime_tick,
+                              callback_group=self._group)
+        self.get_logger().info(
+            f'UR5e simulator in {self.p["mode"]} mode at {self.p["publish_rate"]:g} Hz, '
+            f'{self.sim.substeps} physics substeps per period')
+
+    # ------------------------------------------------------------ parameters
+    def _on_set_parameters(self, params):
+        for param in params:
+            reason = check(param.name, param.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        if hasattr(self, 'sim'):
+            self._apply_runtime(params)
+        return SetParametersResult(successful=True)
+
+    def _apply_runtime(self, params):
+        """Take parameter changes that are allowed while running into effect."""
+        for param in params:
+            value = param.value
+            self.p[param.name] = list(value) if param.name == 'initial_positions' else value
+        if any(p.name in ('pose_noise_std', 'pose_delay_steps') for p in params):
+            self.sim.set_pose_corruption(self.p['pose_noise_std'], self.p['pose_delay_steps'])
+
+    # -------------------------------------------------------------- commands
+    def _on_command(self, msg):
+        cmd, reason = sm.parse_command(msg)
+        if cmd is None:
+            self._counts['dropped'] += 1
+            self._last_drop_reason = reason
+            self.get_logger().error(f'dropped command on {COMMAND_TOPIC}: {reason}; '
+                                    'holding the last valid command',
+                                    throttle_duration_sec=1.0)
+        else:
+            self.sim.set_velocity_command(cmd)
+            self._counts['commands'] += 1
+            self._got_command = True
+            self._last_command_step = self.sim.step_count
+            self._timed_out = False
+        if self.lockstep:
+            self._advance()
+
+    def _on_lockstep_watchdog(self):
+        if time.monotonic() - self._last_publish_wall < self.p['lockstep_timeout']:
+            return
+        if not self._got_command and self.p['lockstep_wait_for_first_command']:
+            self._publish_state()
+            return
+        self._counts['lockstep_timeouts'] += 1
+        self._advance()
+
+    def _on_realtime_tick(self):
+        wall0, step0 = self._rt_origin
+        due = int((time.monotonic() - wall0) / (self._period_ns * 1e-9)) + step0
+        n = due - self.sim.step_count
+        if n > MAX_CATCH_UP:
+            self._counts['overruns'] += 1
+            self._rt_origin = (time.monotonic(), self.sim.step_count + 1)
+            n = 1
+        for _ in range(n):
+            self._advance(publish=False)
+        if n > 0:
+            self._publish_state()
+
+    def _advance(self, publish=True):
+        """Step one control period (command timeout applied) and publish."""
+        if self.p['command_timeout_enabled'] and not self._timed_out:
+            idle = (self.sim.step_count - self._last_command_step) * self._period_ns * 1e-9
+            if idle >= self.p['command_timeout']:
+                self.sim.set_velocity_command(np.zeros(6))
+                self._counts['command_timeouts'] += 1
+                self._timed_out = True
+        self.sim.step()
+        if not np.all(np.isfinite(self.sim.q)):
+            self.get_logger().error('physics diverged (non-finite state); resetting')
+            self.sim.reset()
+        if publish:
+            self._publish_state()
+
+    def _on_reset(self, request, response):
+        self.sim.initial_positions = np.asarray(self.p['initial_positions'], dtype=float)
+        steps = self.sim.step_count
+        self.sim.reset()
+        self.sim.step_count = steps  # time never runs backwards on /clock
+        self._last_command_step = steps
+        self._publish_state()
+        response.success, response.message = True, 'reset to initial_positions at rest'
+        return response
+
+    # ------------------------------------------------------------ publishing
+    def _publish_state(self):
+        sim = self.sim
+        t = sm.stamp(sim.step_count * self._period_ns)
+        self._pub_clock.publish(sm.fill_clock(self._msg_clock, t))
+        self._pub_js.publish(sm.fill_joint_state(self._msg_js, t, sim.q, sim.qdot, sim.effort))
+        drop = self.p['pose_drop_probability']
+        if drop > 0.0 and self._drop_rng.random() < drop:
+            self._counts['pose_dropped'] += 1
+        else:
+            self._pub_pose.publish(sm.fill_pose(self._msg_pose, t, sim.tool0_position,
+                                                sim.tool0_quaternion))
+        if self.p['publish_jacobian']:
+            self._pub_jac.publish(sm.fill_jacobian(self._msg_jac, sim.jacobian()))
+        self._last_publish_wall = time.monotonic()
+
+    def _publish_diagnostics(self):
+        now, steps = time.monotonic(), self.sim.step_count
+        wall0, steps0 = self._diag_wall
+        rtf = (steps - steps0) * self._period_ns * 1e-9 / max(now - wall0, 1e-9)
+        self._diag_wall = (now, steps)
+        new = {k: v - self._window[k] for k, v in self._counts.items()}
+        self._window = dict(self._counts)
+        level, message = status_of(new, self._last_drop_reason, self._timed_out)
+        values = dict(mode=self.p['mode'], sim_time=f'{self.sim.time:.6f}',
+                      real_time_factor=f'{rtf:.3f}', **self._counts,
+                      command=np.array2string(self.sim.command, precision=4))
+        self._pub_diag.publish(sm.diagnostics(
+            sm.stamp(steps * self._period_ns), 'sim: ur5e', level, message, values))
+
+
+def status_of(new, drop_reason, timed_out):
+    """Return (level, message) for the counts ``new`` of the last window."""
+    reasons = []
+    if new['dropped']:
+        reasons.append(f'{new["dropped"]} invalid command(s) dropped ({drop_reason})')
+    if new['lockstep_timeouts']:
+        reasons.append(f'{new["lockstep_timeouts"]} lockstep command timeout(s)')
+    if timed_out:
+        reasons.append('command timeout: velocity zeroed')
+    if new['overruns']:
+        reasons.append(f'{new["overruns"]} realtime overrun(s)')
+    if reasons:
+        return 'WARN', '; '.join(reasons)
+    return 'OK', 'running'
 
 
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros sim``."""
-    return not_implemented('sim', 'MuJoCo UR5e simulator node', argv)
+    parser = argparse.ArgumentParser(
+        prog='sim', description='MuJoCo UR5e simulator node (parameters via --ros-args)')
+    _, ros_args = parse(parser, argv)
+    rclpy.init(args=['sim', *ros_args])
+    node = None
+    try:
+        node = SimNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        print(f'sim: invalid parameter: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':

@@ -1,0 +1,203 @@
+"""
+MuJoCo UR5e simulation core (no rclpy): velocity servos, state, Jacobian.
+
+One :meth:`UR5eSim.step` is one control period (default 2 ms, the 500 Hz
+publish period of DESIGN.md section 2) made of ``substeps`` physics steps
+(default 2 x 1 ms, ``implicitfast`` integrator so the stiff velocity servos
+stay stable).  The joint velocity command is held over the period, clamped
+to the UR5e limit |qdot| <= pi rad/s, and tracked by the velocity servos of
+:mod:`sim_bridge.ur5e_model` (torque limited to 150 / 28 N m, gravity
+compensated).
+
+Servo lag (measured with ``python -m sim_bridge.bench --lag`` at the home
+configuration, a 0.2 rad/s step on one joint at a time, time to 63 % of the
+step): about 2-4 ms on joints 1-3 and 1-2 ms on joints 4-6, i.e. one or two
+control periods; after 5 periods (10 ms) every joint is within 5 % of the
+command.  Large steps are slower because the servo saturates at the torque
+limit (acceleration limited), as on the real arm.
+
+The measured pose may be corrupted for robustness studies (both off by
+default, seeded): Gaussian noise of standard deviation ``pose_noise_std``
+(m) on the position and a delay of ``pose_delay_steps`` control periods on
+position and orientation.  The Jacobian and the joint state are exact.
+"""
+
+import collections
+
+import mujoco
+import numpy as np
+
+from sim_bridge.ur5e_kinematics import HOME_Q, JOINT_NAMES
+from sim_bridge.ur5e_model import build_mjcf, POSITION_LIMITS, VELOCITY_LIMIT
+
+
+class UR5eSim:
+    """
+    UR5e in MuJoCo driven by joint velocity commands.
+
+    :param initial_positions: joint positions (6,) rad, UR order.
+    :param control_period: duration (s) of one :meth:`step`.
+    :param physics_timestep: requested MuJoCo time step (s); the period is
+        split into ``round(control_period / physics_timestep)`` equal steps.
+    :param pose_noise_std: std (m) of the Gaussian noise on the position.
+    :param pose_delay_steps: delay (control periods) of the measured pose.
+    :param seed: seed of the noise generator.
+    :param gravity: gravity on (compensated by the drives) when True.
+    """
+
+    joint_names = JOINT_NAMES
+
+    def __init__(self, initial_positions=HOME_Q, control_period=0.002,
+                 physics_timestep=0.001, pose_noise_std=0.0,
+                 pose_delay_steps=0, seed=0, gravity=True):
+        if not control_period > 0.0 or not physics_timestep > 0.0:
+            raise ValueError('control_period and physics_timestep must be > 0')
+        self.substeps = max(1, int(round(control_period / physics_timestep)))
+        self.control_period = float(control_period)
+        self.model = mujoco.MjModel.from_xml_string(
+            build_mjcf(timestep=control_period / self.substeps, gravity=gravity))
+        self.data = mujoco.MjData(self.model)
+        self._site = self.model.site('tool0').id
+        self._jacp = np.zeros((3, self.model.nv))
+        self._quat = np.zeros(4)
+        self._seed = int(seed)
+        self.set_pose_corruption(pose_noise_std, pose_delay_steps)
+        self.initial_positions = check_positions(initial_positions)
+        self.reset()
+
+    # ----------------------------------------------------------------- setup
+    def set_pose_corruption(self, noise_std, delay_steps):
+        """Set the pose noise std (m) and delay (periods); takes effect at once."""
+        if not (np.isfinite(noise_std) and noise_std >= 0.0):
+            raise ValueError(f'pose_noise_std must be finite and >= 0, got {noise_std}')
+        if int(delay_steps) != delay_steps or delay_steps < 0:
+            raise ValueError(f'pose_delay_steps must be an integer >= 0, got {delay_steps}')
+        self.pose_noise_std = float(noise_std)
+        self.pose_delay_steps = int(delay_steps)
+        if hasattr(self, '_history'):
+            self._reset_history()
+
+    def reset(self, q=None):
+        """Put the arm at rest at ``q`` (6,) (default: initial positions), t = 0."""
+        q = self.initial_positions if q is None else check_positions(q)
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = q
+        self._command = np.zeros(6)
+        self.data.ctrl[:] = 0.0
+        self.step_count = 0
+        self._rng = np.random.default_rng(self._seed)
+        # Forward so the effort at rest is the holding torque.
+        mujoco.mj_forward(self.model, self.data)
+        self._reset_history()
+
+    def _reset_history(self):
+        self._history = collections.deque(maxlen=self.pose_delay_steps + 1)
+        for _ in range(self.pose_delay_steps + 1):
+            self._history.append(self._measure())
+
+    # --------------------------------------------------------------- command
+    def set_velocity_command(self, qdot):
+        """
+        Hold the joint velocity command qdot (6,) rad/s from the next step on.
+
+        Values are clamped to +-pi rad/s.  A non-finite value or a wrong
+        shape raises ValueError and leaves the previous command in place.
+        Return the command actually applied (6,).
+        """
+        cmd = np.asarray(qdot, dtype=float)
+        if cmd.shape != (6,):
+            raise ValueError(f'expected 6 joint velocities, got shape {cmd.shape}')
+        if not np.all(np.isfinite(cmd)):
+            raise ValueError('non-finite joint velocity command')
+        self._command = np.clip(cmd, -VELOCITY_LIMIT, VELOCITY_LIMIT)
+        return self._command.copy()
+
+    @property
+    def command(self):
+        """Return the held (clamped) joint velocity command, shape (6,), rad/s."""
+        return self._command.copy()
+
+    # -------------------------------------------------------------- stepping
+    def step(self):
+        """Advance one control period with the held command."""
+        self.data.ctrl[:] = self._command
+        mujoco.mj_step(self.model, self.data, self.substeps)
+        # mj_step leaves positional quantities at the start of its last
+        # substep: recompute them for the new qpos (pose, Jacobian).
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        self.step_count += 1
+        self._history.append(self._measure())
+
+    def step_for(self, seconds):
+        """Advance ``round(seconds / control_period)`` periods; return the count."""
+        n = int(round(seconds / self.control_period))
+        for _ in range(n):
+            self.step()
+        return n
+
+    # ----------------------------------------------------------------- state
+    @property
+    def time(self):
+        """Return the simulated seconds: step count x control period."""
+        return self.step_count * self.control_period
+
+    @property
+    def q(self):
+        """Return the joint positions (6,) rad."""
+        return self.data.qpos.copy()
+
+    @property
+    def qdot(self):
+        """Return the joint velocities (6,) rad/s."""
+        return self.data.qvel.copy()
+
+    @property
+    def effort(self):
+        """Return the joint torques (6,) N m applied by the drives (incl. gravity)."""
+        return self.data.qfrc_actuator.copy()
+
+    @property
+    def true_tool0_position(self):
+        """Return the exact tool0 position (3,) m in ``base``."""
+        return self.data.site_xpos[self._site].copy()
+
+    @property
+    def tool0_position(self):
+        """Return the measured tool0 position (3,) m (noise/delay applied)."""
+        return self._history[0][0].copy()
+
+    @property
+    def tool0_quaternion(self):
+        """Return the measured tool0 orientation as a quaternion (x, y, z, w)."""
+        return self._history[0][1].copy()
+
+    def jacobian(self):
+        """Return the exact 3x6 position Jacobian of tool0 (mj_jacSite)."""
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self._site)
+        return self._jacp.copy()
+
+    def _measure(self):
+        """Return (position (3,), quaternion xyzw (4,)) of tool0 as measured now."""
+        pos = self.data.site_xpos[self._site].copy()
+        if self.pose_noise_std > 0.0:
+            pos += self._rng.normal(0.0, self.pose_noise_std, 3)
+        mujoco.mju_mat2Quat(self._quat, self.data.site_xmat[self._site])
+        w, x, y, z = self._quat
+        return pos, np.array([x, y, z, w])
+
+
+def check_positions(q):
+    """Return q as a float array (6,) or raise ValueError naming the problem."""
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (6,):
+        raise ValueError(f'initial_positions needs 6 values (UR order), got {arr.size}')
+    if not np.all(np.isfinite(arr)):
+        raise ValueError('initial_positions must be finite')
+    lim = np.asarray(POSITION_LIMITS)
+    bad = np.flatnonzero(np.abs(arr) > lim)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f'initial_positions[{i}] ({JOINT_NAMES[i]}) = {arr[i]:.4f} rad '
+                         f'outside [-{lim[i]:.4f}, {lim[i]:.4f}]')
+    return arr

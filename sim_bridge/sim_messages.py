@@ -1,0 +1,112 @@
+"""
+ROS message conversion for the ``sim`` node (DESIGN.md section 2).
+
+The node keeps one message object per topic and refills it every period
+(cheaper than building new ones at 500 Hz); these helpers do the filling.
+Stamps are integer nanoseconds of simulated time, so they are exact.
+"""
+
+import array
+import math
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+BASE_FRAME = 'base'
+
+LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
+          'ERROR': DiagnosticStatus.ERROR}
+
+
+def stamp(nanoseconds):
+    """Return a builtin_interfaces/Time for a non-negative time in ns."""
+    sec, nsec = divmod(int(nanoseconds), 1_000_000_000)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def new_joint_state(joint_names):
+    """Return a JointState with the names set (UR order)."""
+    msg = JointState()
+    msg.name = list(joint_names)
+    return msg
+
+
+def fill_joint_state(msg, t, q, qdot, effort):
+    """Fill ``msg`` with time t (Time) and q, qdot, effort (6,)."""
+    msg.header.stamp = t
+    msg.position = array.array('d', q.tobytes())
+    msg.velocity = array.array('d', qdot.tobytes())
+    msg.effort = array.array('d', effort.tobytes())
+    return msg
+
+
+def new_pose():
+    """Return a PoseStamped in frame ``base``."""
+    msg = PoseStamped()
+    msg.header.frame_id = BASE_FRAME
+    return msg
+
+
+def fill_pose(msg, t, position, quat_xyzw):
+    """Fill ``msg`` with time t, position (3,) m and quaternion (x, y, z, w)."""
+    msg.header.stamp = t
+    p, o = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z = (float(v) for v in position)
+    o.x, o.y, o.z, o.w = (float(v) for v in quat_xyzw)
+    return msg
+
+
+def fill_clock(msg, t):
+    """Fill a rosgraph_msgs/Clock with time t."""
+    msg.clock = t
+    return msg
+
+
+def new_clock():
+    """Return an empty rosgraph_msgs/Clock."""
+    return Clock()
+
+
+def new_jacobian():
+    """Return a Float64MultiArray laid out as 3x6 row-major ('rows', 'cols')."""
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label='rows', size=3, stride=18),
+                      MultiArrayDimension(label='cols', size=6, stride=6)]
+    return msg
+
+
+def fill_jacobian(msg, jac):
+    """Fill ``msg`` with the 3x6 Jacobian ``jac`` (row-major)."""
+    msg.data = array.array('d', jac.tobytes())
+    return msg
+
+
+def parse_command(msg, size=6):
+    """
+    Return (command list or None, reason) for a Float64MultiArray command.
+
+    Mirrors forward_command_controller: the wrong number of values or any
+    non-finite value rejects the whole message.
+    """
+    data = msg.data
+    if len(data) != size:
+        return None, f'expected {size} joint velocities, got {len(data)}'
+    for i, v in enumerate(data):
+        if not math.isfinite(v):
+            return None, f'non-finite value {v} at index {i}'
+    return list(data), ''
+
+
+def diagnostics(t, name, level, message, values):
+    """Return a DiagnosticArray with one status; values is a dict str -> object."""
+    status = DiagnosticStatus(level=LEVELS[level], name=name, message=message,
+                              hardware_id='mujoco_ur5e')
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    out = DiagnosticArray()
+    out.header.stamp = t
+    out.status = [status]
+    return out

@@ -1,0 +1,86 @@
+"""
+Parameters of the ``sim`` node: one table, declared and validated from it.
+
+Plain Python (no rclpy) so the table can be read by tools and tests; the node
+turns each :class:`SimParam` into a ROS parameter with a descriptor and a
+range.  :func:`check` returns the reason a value is refused (or None).
+"""
+
+from collections import namedtuple
+import math
+
+from sim_bridge.sim_core import check_positions
+from sim_bridge.ur5e_kinematics import HOME_Q
+
+#: name, default, description (with units), min, max, read_only, choices
+SimParam = namedtuple('SimParam', 'name default description min max read_only choices')
+
+MODES = ('realtime', 'lockstep')
+
+SIM_PARAMS = (
+    SimParam('mode', 'realtime',
+             "'realtime': paced to the wall clock at publish_rate; 'lockstep': advance "
+             'one period per received command (or after lockstep_timeout)',
+             None, None, True, MODES),
+    SimParam('publish_rate', 500.0,
+             'state publish and control rate (Hz); one control period per publish',
+             10.0, 2000.0, True, None),
+    SimParam('physics_timestep', 0.001,
+             'requested MuJoCo time step (s); the control period is split into '
+             'round(period / physics_timestep) equal substeps',
+             0.0001, 0.01, True, None),
+    SimParam('initial_positions', [float(v) for v in HOME_Q],
+             'joint positions at start and on ~/reset (rad, 6 values, UR order)',
+             None, None, False, None),
+    SimParam('lockstep_timeout', 0.5,
+             'lockstep: advance with the held command when no command arrived for '
+             'this long after a publish (s, wall clock)',
+             0.001, 60.0, False, None),
+    SimParam('lockstep_wait_for_first_command', True,
+             'lockstep: before the first command, re-publish the initial state on '
+             'timeout instead of advancing (so start-up order does not matter)',
+             None, None, False, None),
+    SimParam('command_timeout_enabled', False,
+             'zero the velocity command when no valid command arrived for '
+             'command_timeout (off: hold the last command forever, as '
+             'forward_velocity_controller does)',
+             None, None, False, None),
+    SimParam('command_timeout', 0.1,
+             'see command_timeout_enabled (s, simulated time)', 0.001, 60.0, False, None),
+    SimParam('pose_noise_std', 0.0,
+             'std of Gaussian noise on the published tool0 position (m)',
+             0.0, 0.1, False, None),
+    SimParam('pose_delay_steps', 0,
+             'delay of the published tool0 pose (control periods)', 0, 1000, False, None),
+    SimParam('pose_drop_probability', 0.0,
+             'probability that a tool0 pose message is not published (message loss)',
+             0.0, 1.0, False, None),
+    SimParam('seed', 0, 'seed of pose noise and message loss', 0, 2 ** 31 - 1, True, None),
+    SimParam('publish_jacobian', True,
+             'publish the ground-truth 3x6 position Jacobian on /sim/jacobian',
+             None, None, False, None),
+    SimParam('diagnostics_period', 0.5, 'period of /diagnostics (s, wall clock)',
+             0.05, 10.0, False, None),
+)
+
+SPEC_BY_NAME = {p.name: p for p in SIM_PARAMS}
+
+
+def check(name, value):
+    """Return why ``value`` is not acceptable for parameter ``name``, or None."""
+    spec = SPEC_BY_NAME.get(name)
+    if spec is None:
+        return None
+    if spec.choices is not None and value not in spec.choices:
+        return f'{name} must be one of {", ".join(spec.choices)}, got {value!r}'
+    if name == 'initial_positions':
+        try:
+            check_positions(list(value))
+        except (TypeError, ValueError) as exc:
+            return str(exc)
+        return None
+    if isinstance(value, float) and not math.isfinite(value):
+        return f'{name} must be finite, got {value}'
+    if spec.min is not None and not (spec.min <= value <= spec.max):
+        return f'{name} = {value} outside [{spec.min}, {spec.max}]'
+    return None

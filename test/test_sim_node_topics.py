@@ -1,0 +1,67 @@
+"""The sim node over real topics: contract types, frames, names (DESIGN.md section 2)."""
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from harness import Collector, wait_for
+import numpy as np
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from sim_bridge.sim_node import SimNode
+from sim_bridge.ur5e_kinematics import HOME_Q, JOINT_NAMES, tool0_position
+
+TOPICS = {
+    '/joint_states': JointState,
+    '/tcp_pose_broadcaster/pose': PoseStamped,
+    '/clock': Clock,
+    '/sim/jacobian': Float64MultiArray,
+    '/diagnostics': DiagnosticArray,
+}
+
+
+def _subscribe(probe, best_effort=True):
+    got = {}
+    for topic, kind in TOPICS.items():
+        got[topic] = Collector()
+        qos = qos_profile_sensor_data if best_effort else 10
+        probe.create_subscription(kind, topic, got[topic], qos)
+    return got
+
+
+def _stamp(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def test_realtime_topics_carry_contract(ros):
+    """Every topic arrives with its type, frame, names and sim-time stamps."""
+    probe = ros.node('probe')
+    got = _subscribe(probe)  # sensor-data QoS, as the controller subscribes
+    ros.add(SimNode(context=ros.context, parameter_overrides=[
+        Parameter('mode', value='realtime'), Parameter('diagnostics_period', value=0.1)]))
+    wait_for(lambda: all(len(c) > 2 for c in got.values()), 15.0, 'all sim topics')
+    js = got['/joint_states'].last()
+    assert tuple(js.name) == JOINT_NAMES
+    assert len(js.position) == len(js.velocity) == len(js.effort) == 6
+    np.testing.assert_allclose(js.position, HOME_Q, atol=1e-3)  # at rest at home
+    pose = got['/tcp_pose_broadcaster/pose'].last()
+    assert pose.header.frame_id == 'base'
+    p = pose.pose.position
+    np.testing.assert_allclose([p.x, p.y, p.z], tool0_position(HOME_Q), atol=1e-3)
+    o = pose.pose.orientation
+    assert math.isclose(o.x ** 2 + o.y ** 2 + o.z ** 2 + o.w ** 2, 1.0, rel_tol=1e-9)
+    jac = got['/sim/jacobian'].last()
+    assert [(d.label, d.size) for d in jac.layout.dim] == [('rows', 3), ('cols', 6)]
+    assert len(jac.data) == 18
+    clock = got['/clock'].last().clock
+    assert clock.sec + clock.nanosec * 1e-9 > 0.0
+    diag = got['/diagnostics'].last()
+    assert diag.status[0].level == DiagnosticStatus.OK, diag.status[0].message
+    # Stamps are simulated time: multiples of the 2 ms period, increasing.
+    stamps = [_stamp(m) for m in got['/joint_states'].all()]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    assert all(abs(s / 0.002 - round(s / 0.002)) < 1e-6 for s in stamps)
