@@ -1,0 +1,1 @@
+"""Benchmark building blocks: numbers the ``benchmark`` executable prints, never asserts."""

@@ -1,0 +1,63 @@
+"""
+Core suite: compute time of one controller step, for every controller.
+
+Each controller of the roster runs on a kinematic UR5e plant (exact DH
+kinematics, q += dt qdot at 2 ms) following a 2 cm circle near home, and
+only its ``step`` call is timed (time.perf_counter_ns); the plant, the
+reference and the true Jacobian callable of A0 are outside the timed call
+except A0's own Jacobian lookup, which is part of its step.  The deep
+controller is also timed by dlc_ros.bench.core_step (the core's own
+micro-benchmark, teacher plant) when that module exists.
+"""
+
+import time
+
+import numpy as np
+
+from dlc_ros.bench.metrics import timing_figures
+from dlc_ros.bench.roster import build, NAMES
+from sim_bridge import ur5e_kinematics as kin
+
+
+def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print):
+    """Return timing_figures of ``steps`` timed steps of controller ``name``."""
+    q = kin.HOME_Q.copy()
+    x0 = kin.tool0_position(q)
+
+    def true_jacobian():
+        return kin.position_jacobian(q)[:, :3]
+
+    ctrl = build(name, true_jacobian, q, log=log)
+    ctrl.reset(x0)
+    qdot = np.zeros(3)
+    samples = []
+    for i in range(warmup + steps):
+        t = i * dt
+        w = 2.0 * np.pi / 4.0
+        x_d = x0 + 0.02 * np.array([np.cos(w * t) - 1.0, np.sin(w * t), 0.0])
+        xdot_d = 0.02 * w * np.array([-np.sin(w * t), np.cos(w * t), 0.0])
+        x = kin.tool0_position(q)
+        t0 = time.perf_counter_ns()
+        res = ctrl.step(q[:3], qdot, x, x_d, xdot_d, dt, t)
+        t1 = time.perf_counter_ns()
+        if i >= warmup:
+            samples.append((t1 - t0) * 1e-9)
+        qdot = res.qdot
+        q[:3] += dt * qdot
+    return timing_figures(samples)
+
+
+def run(controllers=NAMES, steps=3000, log=print):
+    """Return {'controllers': {name: timing}, 'core_step': dict or reason}."""
+    out = {'controllers': {}}
+    for name in controllers:
+        out['controllers'][name] = fig = time_controller(name, steps, log=log)
+        log(f'  {name:22s} median {fig["median_us"]:7.1f} us, p99 {fig["p99_us"]:7.1f} us')
+    try:
+        from dlc_ros.bench import core_step
+    except ImportError as exc:
+        out['core_step'] = f'not available ({exc})'
+    else:
+        out['core_step'] = {v: core_step.run(steps=steps, variant=v)
+                            for v in ('region', 'tracking')}
+    return out

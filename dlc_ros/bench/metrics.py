@@ -1,0 +1,53 @@
+"""
+Tracking figures of one closed-loop run (issue 8 table columns).
+
+All inputs are per control step, sampled at a fixed period: times t (K,) s
+since the run started, tracking errors dx = x - x_d (K, 3) m, measured joint
+velocities (K, m) rad/s and the controller's clamp flags (K,) bool.
+"""
+
+import numpy as np
+
+#: |dx| threshold of the "time to reach" column, m.
+REACH_THRESHOLD = 0.002
+
+
+def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, laps,
+                     threshold=REACH_THRESHOLD):
+    """
+    Return a dict of the figures of one run.
+
+    - ``last_lap_rms_mm`` / ``last_lap_max_mm``: RMS and max of |dx| over the
+      last lap (shape_start + (laps - 1) T .. shape_start + laps T), mm.
+    - ``reach_s``: time after the first lap started at which |dx| first fell
+      below ``threshold`` (None if it never did).
+    - ``peak_joint_speed``: max |qdot_k| over the whole run, rad/s.
+    - ``damped_steps`` / ``scaled_steps``: steps with a damped pseudo-inverse
+      or a whole-vector velocity scaling.
+    - ``final_mm``: |dx| at the last step, mm; ``finite``: no NaN seen.
+    """
+    t = np.asarray(t, float)
+    norm = np.linalg.norm(np.asarray(error, float), axis=1)
+    last0 = shape_start + (laps - 1) * lap_period
+    last = (t >= last0 - 1e-9) & (t <= shape_start + laps * lap_period + 1e-9)
+    finite = bool(np.all(np.isfinite(norm)))
+    lap_norm = norm[last] if np.any(last) else norm[-1:]
+    after = (t >= shape_start - 1e-9) & (norm < threshold)
+    reach = float(t[np.argmax(after)] - shape_start) if np.any(after) else None
+    return {
+        'last_lap_rms_mm': float(np.sqrt(np.mean(lap_norm ** 2)) * 1e3),
+        'last_lap_max_mm': float(np.max(lap_norm) * 1e3),
+        'reach_s': reach,
+        'peak_joint_speed': float(np.nanmax(np.abs(qdot))) if len(qdot) else 0.0,
+        'damped_steps': int(np.count_nonzero(damped)),
+        'scaled_steps': int(np.count_nonzero(scaled)),
+        'final_mm': float(norm[-1] * 1e3),
+        'finite': finite,
+    }
+
+
+def timing_figures(samples_s):
+    """Return {'median_us', 'p99_us', 'n'} of per-call durations in seconds."""
+    us = np.asarray(samples_s, float) * 1e6
+    return {'median_us': float(np.median(us)), 'p99_us': float(np.percentile(us, 99)),
+            'n': int(us.size)}

@@ -1,0 +1,81 @@
+"""
+The controllers the benchmark compares, built from one shared prior.
+
+Every learning controller starts from knowledge of the home region only:
+
+- deep_region / deep_tracking (the paper's method, eq16 / eq16a), A1 frozen
+  and A5 tracking-only: the same pre-trained weights (bench.pretrained);
+- A3 single layer: its output weights fitted by least squares to the same
+  dataset near home;
+- A4 Broyden / RLS: the true Jacobian at the start configuration (home), as
+  if identified there by small exploratory motions;
+- A2 adaptive Jacobian: the UR5e structure with every link length 30 % off
+  (seeded signs) -- the structure is known, the lengths are not;
+- A0 known Jacobian: the simulator's ground truth at every step (ceiling).
+
+All use the paper's tracking gains (k_p = 10) except deep_region (the
+region-control k_p ramp 0.01 -> 10 over 20 s), and share the safety limits
+of ControllerConfig (damping, max_joint_velocity 1 rad/s).
+"""
+
+import numpy as np
+
+from dlc_ros.bench.pretrained import DEFAULTS, home_dataset, pretrained_weights
+from dlc_ros.core.baselines import make_baseline
+from dlc_ros.core.baselines.ur5e_regressor import true_parameters
+from dlc_ros.core.config import ControllerConfig
+from dlc_ros.core.controller import DeepJacobianController
+from sim_bridge import ur5e_kinematics as kin
+
+#: Table order.
+NAMES = ('deep_region', 'deep_tracking', 'A0_known_jacobian', 'A1_frozen_network',
+         'A2_adaptive_jacobian', 'A3_single_layer', 'A4_broyden', 'A4_rls',
+         'A5_tracking_only')
+
+#: Relative error of A2's initial link lengths.
+LENGTH_ERROR = 0.3
+
+
+def wrong_lengths(seed=0, error=LENGTH_ERROR):
+    """Return the UR5e lengths each off by +-error (seeded signs)."""
+    rng = np.random.default_rng(seed)
+    return true_parameters() * (1.0 + error * rng.choice([-1.0, 1.0], 5))
+
+
+def build(name, true_jacobian, start_q=kin.HOME_Q, log=print):
+    """
+    Return controller ``name`` (one of NAMES) for the major joints.
+
+    true_jacobian() -> (3, 3): the plant's true Jacobian now (only A0 uses
+    it); start_q (6,): the start configuration (A4's initial estimate).
+    """
+    tracking = ControllerConfig.tracking()
+    if name in ('deep_region', 'deep_tracking', 'A1_frozen_network', 'A5_tracking_only'):
+        weights = pretrained_weights(tracking, log=log)
+    if name == 'deep_region':
+        ctrl = DeepJacobianController(ControllerConfig())
+        ctrl.load(weights)
+    elif name == 'deep_tracking':
+        ctrl = DeepJacobianController(tracking)
+        ctrl.load(weights)
+    elif name == 'A0_known_jacobian':
+        ctrl = make_baseline('known_jacobian', tracking,
+                             jacobian_fn=lambda q: true_jacobian())
+    elif name == 'A1_frozen_network':
+        ctrl = make_baseline('frozen_network', tracking, weights_file=weights)
+    elif name == 'A2_adaptive_jacobian':
+        ctrl = make_baseline('adaptive_jacobian', tracking, initial_theta=wrong_lengths(),
+                             fixed_angles=start_q[3:])
+    elif name == 'A3_single_layer':
+        ctrl = make_baseline('single_layer', tracking)
+        ds = home_dataset(DEFAULTS['samples'], DEFAULTS['spread'], DEFAULTS['qdot_std'],
+                          DEFAULTS['seed'])
+        ctrl.fit(ds.q, ds.qdot, ds.xdot)
+    elif name in ('A4_broyden', 'A4_rls'):
+        J0 = kin.position_jacobian(start_q)[:, :3]
+        ctrl = make_baseline(name[3:], tracking, initial_jacobian=J0)
+    elif name == 'A5_tracking_only':
+        ctrl = make_baseline('tracking_only', tracking, weights_file=weights)
+    else:
+        raise ValueError(f'unknown controller {name!r}; choose from {list(NAMES)}')
+    return ctrl

@@ -1,0 +1,42 @@
+"""Plain-text tables of the benchmark figures (also usable as Markdown)."""
+
+
+def _cell(v, fmt):
+    if v is None:
+        return 'n/a'
+    if isinstance(v, str):
+        return v
+    return format(v, fmt)
+
+
+def render(headers, rows, formats):
+    """Return a Markdown table: headers (k,), rows of k values, formats (k,) format specs."""
+    cells = [[_cell(v, f) for v, f in zip(row, formats)] for row in rows]
+    widths = [max(len(h), *(len(r[i]) for r in cells)) if cells else len(h)
+              for i, h in enumerate(headers)]
+    lines = ['| ' + ' | '.join(h.ljust(w) for h, w in zip(headers, widths)) + ' |',
+             '|' + '|'.join('-' * (w + 2) for w in widths) + '|']
+    lines += ['| ' + ' | '.join(c.rjust(w) if i else c.ljust(w)
+                                for i, (c, w) in enumerate(zip(r, widths))) + ' |'
+              for r in cells]
+    return '\n'.join(lines)
+
+
+def tracking_table(rows):
+    """Return the tracking table (one row per controller and trajectory)."""
+    headers = ('trajectory / controller', 'last-lap RMS mm', 'last-lap max mm',
+               'reach 2 mm s', 'peak qdot rad/s', 'damped', 'scaled', 'ERROR steps')
+    data = [(f'{r["trajectory"]} / {r["controller"]}' + (' (diverged)' if r['diverged'] else ''),
+             r['last_lap_rms_mm'], r['last_lap_max_mm'], r['reach_s'], r['peak_joint_speed'],
+             r['damped_steps'], r['scaled_steps'], r['error_steps']) for r in rows]
+    return render(headers, data, ('s', '.3f', '.3f', '.2f', '.3f', 'd', 'd', 'd'))
+
+
+def core_table(core):
+    """Return the per-step compute time table."""
+    rows = [(name, f['median_us'], f['p99_us']) for name, f in core['controllers'].items()]
+    step = core.get('core_step')
+    if isinstance(step, dict):
+        rows += [(f'core_step.run ({v})', f['median_us'], f['p99_us'])
+                 for v, f in step.items()]
+    return render(('controller step', 'median us', 'p99 us'), rows, ('s', '.1f', '.1f'))
