@@ -16,12 +16,17 @@ ACTIVATIONS = ('sigmoid', 'tanh')
 def sigmoid(u):
     """Return the logistic function 1 / (1 + exp(-u)), elementwise (any shape)."""
     # Same value written through tanh: one ufunc, and no overflow for large |u|.
-    return 0.5 + 0.5 * np.tanh(0.5 * u)
+    z = np.tanh(0.5 * u)
+    z *= 0.5
+    z += 0.5
+    return z
 
 
 def sigmoid_grad_from_output(z):
     """Return d sigmoid / du = z (1 - z) given z = sigmoid(u)."""
-    return z * (1.0 - z)
+    d = 1.0 - z
+    d *= z
+    return d
 
 
 def tanh(u):

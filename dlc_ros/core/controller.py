@@ -28,8 +28,9 @@ import math
 import numpy as np
 
 from dlc_ros.core.config import ControllerConfig
-from dlc_ros.core.control_law import control_command, error_terms
-from dlc_ros.core.error_functions import kp_ramp, region_potential, tracking_potential
+from dlc_ros.core.control_law import control_command
+from dlc_ros.core.error_functions import (kp_ramp, region_error_and_potential, saturation,
+                                          sign, tracking_potential)
 from dlc_ros.core.network import ColumnNetworks
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv,
@@ -195,7 +196,11 @@ class DeepJacobianController:
         J = cache.jacobian
         kp = kp_ramp(t, c.kp_initial, c.kp_final, c.kp_ramp_duration)
         dx = x - x_d
-        E, S = error_terms(dx, c.variant, c.region_bound, c.sat_width, c.region_exponent)
+        if c.variant == 'tracking':
+            E, S, P_track = dx, sign(dx), tracking_potential(dx)
+        else:
+            E, P_track = region_error_and_potential(dx, c.region_bound, c.region_exponent)
+            S = saturation(dx, c.sat_width)
         J_pinv, sv, damped = damped_pinv(J, c.damping_sigma_threshold, c.damping_max)
         qdot_cmd = control_command(J, J_pinv, xdot_d, E, S, kp, c.ks)
         cmd_norm = math.sqrt(float(np.dot(qdot_cmd, qdot_cmd)))
@@ -213,13 +218,16 @@ class DeepJacobianController:
                                          c.observer_bound, c.observer_sat_width,
                                          c.region_exponent)
         if c.variant == 'tracking':
-            pots = np.concatenate([tracking_potential(e_hat), [tracking_potential(dx)]])
             E_hat = e_hat
+            pots = np.empty(len(e_hat) + 1)
+            pots[:-1] = tracking_potential(e_hat)
+            pots[-1] = P_track
         else:
             N = c.region_exponent
-            pots = np.concatenate([region_potential(e_hat, c.observer_bound, N),
-                                   [region_potential(dx, c.region_bound, N)]])
-            E_hat, _ = error_terms(e_hat, 'region', c.observer_bound, c.observer_sat_width, N)
+            E_hat, pot_hat = region_error_and_potential(e_hat, c.observer_bound, N)
+            pots = np.empty(len(e_hat) + 1)
+            pots[:-1] = pot_hat
+            pots[-1] = P_track
 
         # Update laws (eq9-eq261 or eq9a-eq261a), explicit Euler.
         reasons = []
@@ -229,7 +237,7 @@ class DeepJacobianController:
             reasons.append(f'dt = {dt:.4g} s clamped to max_step_dt = {c.max_step_dt}')
         learned = False
         if self.learning_enabled:
-            bad = self._apply_updates(cache, qdot, E_hat, E, dt_learn)
+            bad = self._apply_updates(cache, qdot, E_hat, E, dt_learn, norms)
             if bad:
                 return self._error(bad, norms, kp, latch=True)
             learned = True
@@ -243,12 +251,13 @@ class DeepJacobianController:
                           dx, e_hat, kp, pots, condition_number(sv), damped, scaled, norms,
                           learned)
 
-    def _apply_updates(self, cache, qdot, E_hat, E, dt):
+    def _apply_updates(self, cache, qdot, E_hat, E, dt, old_norms):
         """Integrate the update laws one step; return a reason if rejected."""
         c, net = self.config, self.network
         gain = dt * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
         new = euler_step(net, cache, qdot, E_hat, E, c, gain, c.estimated_error_learning)
-        norms = np.sqrt(np.array([np.vdot(w, w) for w in new]))
+        norms = np.array([v if w is w_old else math.sqrt(np.vdot(w, w))
+                          for w, w_old, v in zip(new, net.arrays(), old_norms)])
         if not np.all(np.isfinite(norms)):
             return 'weight update produced non-finite values (rejected, weights kept)'
         bad = _over_limit(norms, c.weight_norm_limit, net._names)

@@ -5,7 +5,8 @@ Error shaping functions of Section 2 and the gain schedule of Section 4.
 - Smooth saturation (eq19): ``sin(pi dx_i / (2 a_i))`` for |dx_i| < a_i,
   ``sgn(dx_i)`` otherwise (a_i <= b_i).
 - Potentials: region ``P = sum_i max(0, dx_i^2/b_i^2 - 1)^N / (2N)`` (eq11),
-  whose gradient is the region error; tracking ``P = sum_i dx_i^2 / 2``
+  whose gradient is the region error / b^2 (eq11 says the region error;
+  the constant factor is the paper's); tracking ``P = sum_i dx_i^2 / 2``
   (eq9ab, eq10ab).
 - k_p ramp (Section 4): ``(k_T - k_0)(-2 s^3 + 3 s^2) + k_0`` with
   s = t / T for t < T, ``k_T`` after.
@@ -36,8 +37,9 @@ def region_error_derivative(dx, b, N):
 
 def saturation(dx, a):
     """Return the smooth saturation sat(dx) (eq19), values in [-1, 1]."""
+    # sin(pi/2 * clip(dx/a, -1, 1)) equals eq19 exactly: sin(+-pi/2) = +-1 = sgn(dx).
     dx = np.asarray(dx, dtype=float)
-    return np.where(np.abs(dx) < a, np.sin(0.5 * np.pi * dx / a), np.sign(dx))
+    return np.sin((0.5 * np.pi / a) * np.minimum(np.maximum(dx, -a), a))
 
 
 def saturation_derivative(dx, a):
@@ -49,6 +51,14 @@ def saturation_derivative(dx, a):
 def sign(dx):
     """Return sgn(dx) of eq16a / eq1a (0 at 0)."""
     return np.sign(np.asarray(dx, dtype=float))
+
+
+def region_error_and_potential(dx, b, N):
+    """Return (region error eq17 (shape of dx), potential eq11 (summed over the last axis))."""
+    dx = np.asarray(dx, dtype=float)
+    t = np.maximum(0.0, dx * dx / (b * b) - 1.0)
+    tn1 = t ** (N - 1)
+    return tn1 * dx, (tn1 * t).sum(axis=-1) / (2.0 * N)
 
 
 def region_potential(dx, b, N):

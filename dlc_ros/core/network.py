@@ -135,14 +135,15 @@ class ColumnNetworks:
     def forward(self, q):
         """Evaluate every column at joint angles q (m,); return a ForwardCache."""
         q = np.asarray(q, dtype=float)
+        sigma, dsigma = self.sigma, self.dsigma
         z, u, dz = [q], [None], [None]
         u_l = self.W[0] @ q                       # (m, h1)
-        for l_idx in range(1, len(self.W)):
-            z_l = self.sigma(u_l)
+        for W in self.W[1:]:
+            z_l = sigma(u_l)
             u.append(u_l)
             z.append(z_l)
-            dz.append(self.dsigma(z_l))
-            u_l = (self.W[l_idx] @ z_l[:, :, None])[:, :, 0]
+            dz.append(dsigma(z_l))
+            u_l = (W @ z_l[:, :, None])[:, :, 0]
         return ForwardCache(z, u, dz, u_l)        # last u_l is j_k, (m, p)
 
     def jacobian(self, q):
@@ -162,4 +163,8 @@ class ColumnNetworks:
 
     def module_velocities(self, cache, qdot):
         """Return sum_k Wo_lk Phi_lk (n-2, p) for each module (eq1, network term)."""
-        return self.module_jacobians(cache) @ np.asarray(qdot, dtype=float)
+        qdot = np.asarray(qdot, dtype=float)
+        out = np.empty((len(self.Wo), self.task_dim))
+        for i, Wo in enumerate(self.Wo):
+            out[i] = qdot @ (Wo @ cache.z[i + 1][:, :, None])[:, :, 0]
+        return out

@@ -24,6 +24,8 @@ Shapes, stacked over the m columns: W (m, h_l, h_{l-1}), output (m, p, h_l),
 z_prev (m, h_{l-1}) or q (m,) for l = 1, z, dz, u (m, h_l), qdot (m,).
 """
 
+import math
+
 import numpy as np
 
 
@@ -78,17 +80,24 @@ def weight_rates(net, cache, qdot, module_errors, tracking_error_term, gains):
 
 def _input_step(W, W_out, z_prev, dz, qdot, e, c_grad, c_leak):
     """Return W + c_grad Phi'^T W_out^T e z^T - c_leak ||e|| W (fused eq9 / eq25 step)."""
-    d = (c_grad * dz) * qdot[:, None] * np.matmul(e, W_out)
-    z = z_prev[None, None, :] if z_prev.ndim == 1 else z_prev[:, None, :]
-    out = W * (1.0 - c_leak * np.sqrt(np.dot(e, e)))
-    out += d[:, :, None] * z
+    e_norm = math.sqrt(e @ e)
+    if e_norm == 0.0:                 # both terms vanish (region error inside its bound)
+        return W
+    d = dz * (e @ W_out)
+    d *= (c_grad * qdot)[:, None]
+    out = W * (1.0 - c_leak * e_norm)
+    out += d[:, :, None] * (z_prev[None, None, :] if z_prev.ndim == 1 else z_prev[:, None, :])
     return out
 
 
 def _output_step(W_out, z, dz, u, qdot, e, c_grad, c_leak):
     """Return W_out + c_grad e (Phi - Phi' u)^T - c_leak ||e|| W_out (eq10 / eq261 step)."""
-    v = qdot[:, None] * (z - dz * u)
-    out = W_out * (1.0 - c_leak * np.sqrt(np.dot(e, e)))
+    e_norm = math.sqrt(e @ e)
+    if e_norm == 0.0:
+        return W_out
+    v = z - dz * u
+    v *= qdot[:, None]
+    out = W_out * (1.0 - c_leak * e_norm)
     out += (c_grad * e)[None, :, None] * v[:, None, :]
     return out
 
@@ -99,8 +108,9 @@ def euler_step(net, cache, qdot, module_errors, tracking_error_term, gains, gain
     Return the weights after one explicit Euler step W + gain * rate (new arrays).
 
     Equal to ``[w + gain * r for w, r in zip(net.arrays(), weight_rates(...))]``
-    but fused (fewer passes over the weights).  modules=False keeps the
-    estimated-error modules (W_1..W_{n-2}, Wo_l) unchanged (same objects).
+    but fused (fewer passes over the weights).  Arrays that do not change
+    (error exactly zero, or modules=False for the estimated-error modules
+    W_1..W_{n-2}, Wo_l) are returned as the same objects.
     """
     g = gains
     n = net.num_layers
