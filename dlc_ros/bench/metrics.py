@@ -21,6 +21,8 @@ def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, la
       last lap (shape_start + (laps - 1) T .. shape_start + laps T), mm.
     - ``reach_s``: time after the first lap started at which |dx| first fell
       below ``threshold`` (None if it never did).
+    - ``settle_s``: time after the first lap started from which |dx| stayed
+      below ``threshold`` to the end (None if it ends above).
     - ``peak_joint_speed``: max |qdot_k| over the whole run, rad/s.
     - ``damped_steps`` / ``scaled_steps``: steps with a damped pseudo-inverse
       or a whole-vector velocity scaling.
@@ -34,10 +36,18 @@ def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, la
     lap_norm = norm[last] if np.any(last) else norm[-1:]
     after = (t >= shape_start - 1e-9) & (norm < threshold)
     reach = float(t[np.argmax(after)] - shape_start) if np.any(after) else None
+    above = np.flatnonzero((t >= shape_start - 1e-9) & ~(norm < threshold))
+    if above.size == 0:
+        settle = 0.0
+    elif above[-1] + 1 < len(t):
+        settle = float(t[above[-1] + 1] - shape_start)
+    else:
+        settle = None
     return {
         'last_lap_rms_mm': float(np.sqrt(np.mean(lap_norm ** 2)) * 1e3),
         'last_lap_max_mm': float(np.max(lap_norm) * 1e3),
         'reach_s': reach,
+        'settle_s': settle,
         'peak_joint_speed': float(np.nanmax(np.abs(qdot))) if len(qdot) else 0.0,
         'damped_steps': int(np.count_nonzero(damped)),
         'scaled_steps': int(np.count_nonzero(scaled)),

@@ -42,18 +42,28 @@ def wrong_lengths(seed=0, error=LENGTH_ERROR):
     return true_parameters() * (1.0 + error * rng.choice([-1.0, 1.0], 5))
 
 
-def build(name, true_jacobian, start_q=kin.HOME_Q, log=print):
+#: Controllers built on the deep network (``deep_overrides`` apply to them).
+DEEP = ('deep_region', 'deep_tracking', 'A1_frozen_network', 'A5_tracking_only')
+
+
+def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=None):
     """
     Return controller ``name`` (one of NAMES) for the major joints.
 
     true_jacobian() -> (3, 3): the plant's true Jacobian now (only A0 uses
-    it); start_q (6,): the start configuration (A4's initial estimate).
+    it); start_q (6,): the start configuration (A4's initial estimate);
+    deep_overrides: ControllerConfig settings changed for the DEEP ones
+    (e.g. a sensitivity study of eta or beta).
     """
     tracking = ControllerConfig.tracking()
-    if name in ('deep_region', 'deep_tracking', 'A1_frozen_network', 'A5_tracking_only'):
+    region = ControllerConfig()
+    if deep_overrides and name in DEEP:
+        tracking = tracking.replace(**deep_overrides)
+        region = region.replace(**deep_overrides)
+    if name in DEEP:
         weights = pretrained_weights(tracking, log=log)
     if name == 'deep_region':
-        ctrl = DeepJacobianController(ControllerConfig())
+        ctrl = DeepJacobianController(region)
         ctrl.load(weights)
     elif name == 'deep_tracking':
         ctrl = DeepJacobianController(tracking)

@@ -25,11 +25,13 @@ def render(headers, rows, formats):
 def tracking_table(rows):
     """Return the tracking table (one row per controller and trajectory)."""
     headers = ('trajectory / controller', 'last-lap RMS mm', 'last-lap max mm',
-               'reach 2 mm s', 'peak qdot rad/s', 'damped', 'scaled', 'ERROR steps')
-    data = [(f'{r["trajectory"]} / {r["controller"]}' + (' (diverged)' if r['diverged'] else ''),
-             r['last_lap_rms_mm'], r['last_lap_max_mm'], r['reach_s'], r['peak_joint_speed'],
+               'reach 2 mm s', 'stay < 2 mm s', 'peak qdot rad/s', 'damped', 'scaled', 'ERROR steps')
+    data = [(f'{r["trajectory"]} / {r["controller"]}'
+             + (' (diverged)' if r['diverged'] else ''),
+             r['last_lap_rms_mm'], r['last_lap_max_mm'], r['reach_s'], r.get('settle_s'),
+             r['peak_joint_speed'],
              r['damped_steps'], r['scaled_steps'], r['error_steps']) for r in rows]
-    return render(headers, data, ('s', '.3f', '.3f', '.2f', '.3f', 'd', 'd', 'd'))
+    return render(headers, data, ('s', '.3f', '.3f', '.2f', '.2f', '.3f', 'd', 'd', 'd'))
 
 
 def core_table(core):

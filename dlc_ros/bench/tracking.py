@@ -53,10 +53,11 @@ def make_plan(kind, home_x, laps=3, lap_period=None):
     raise ValueError(f'unknown trajectory {kind!r}; choose lemniscate or circle')
 
 
-def run_one(name, kind, laps=3, lap_period=None, log=print):
+def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None):
     """Run controller ``name`` on trajectory ``kind``; return a dict of figures."""
     sim = UR5eSim(control_period=1.0 / RATE)
-    ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log)
+    ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log,
+                 deep_overrides=deep_overrides)
     plan, period = make_plan(kind, sim.tool0_position, laps, lap_period)
     dt = 1.0 / RATE
     steps = len(plan.times)
@@ -97,7 +98,7 @@ def run_one(name, kind, laps=3, lap_period=None, log=print):
 
 
 def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=False,
-        log=print):
+        log=print, deep_overrides=None):
     """Run every controller on every trajectory; return a list of result dicts."""
     rows = []
     for kind in trajectories:
@@ -105,7 +106,8 @@ def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=
         if quick:
             period = 8.0 if kind == 'lemniscate' else 5.0
         for name in controllers:
-            row = run_one(name, kind, laps=laps, lap_period=period, log=log)
+            row = run_one(name, kind, laps=laps, lap_period=period, log=log,
+                          deep_overrides=deep_overrides)
             log(f'  {kind:10s} {name:22s} last-lap rms {_fmt(row["last_lap_rms_mm"])} mm, '
                 f'max {_fmt(row["last_lap_max_mm"])} mm ({row["wall_s"]:.1f} s wall)')
             rows.append(row)

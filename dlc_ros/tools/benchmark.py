@@ -38,7 +38,31 @@ def _parser():
                    help='controllers of the core/tracking suites (default: all)')
     p.add_argument('--trajectories', nargs='+', default=['lemniscate', 'circle'],
                    choices=['lemniscate', 'circle'], help='tracking suite trajectories')
+    p.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
+                   help='ControllerConfig settings for the deep-network controllers of the '
+                        'tracking suite (deep_*, A1, A5), e.g. --set beta_tracking_input=0')
     return p
+
+
+def _overrides(items):
+    """Return {name: value} from NAME=VALUE strings (numbers, true/false or text)."""
+    out = {}
+    for item in items:
+        name, sep, text = item.partition('=')
+        if not sep:
+            raise ValueError(f'--set {item!r}: expected NAME=VALUE')
+        low = text.lower()
+        if low in ('true', 'false'):
+            out[name] = low == 'true'
+            continue
+        try:
+            out[name] = int(text)
+        except ValueError:
+            try:
+                out[name] = float(text)
+            except ValueError:
+                out[name] = text
+    return out
 
 
 def _log(text):
@@ -58,8 +82,10 @@ def _suite_tracking(args, out):
     from dlc_ros.bench import tracking
     from dlc_ros.bench.roster import NAMES
     from dlc_ros.bench.table import tracking_table
+    overrides = _overrides(args.set)
     rows = tracking.run(args.controllers or NAMES, args.trajectories, laps=args.laps,
-                        quick=args.quick, log=_log)
+                        quick=args.quick, log=_log, deep_overrides=overrides)
+    out['deep_overrides'] = overrides
     out['tracking'] = rows
     return tracking_table(rows)
 

@@ -1,0 +1,44 @@
+"""The benchmark's figures: metric windows, table rendering, command line."""
+
+import numpy as np
+import pytest
+
+from dlc_ros.bench.metrics import timing_figures, tracking_metrics
+from dlc_ros.bench.table import tracking_table
+from dlc_ros.tools import benchmark
+
+
+def test_tracking_metrics_use_the_last_lap_and_first_reach():
+    t = np.arange(0.0, 13.0, 0.5)                 # approach 3 s, 2 laps of 5 s
+    norm = np.where(t < 4.0, 0.01, 0.001)
+    norm[t >= 8.0] = 0.0005
+    norm[t == 10.0] = 0.003                       # one spike in the last lap
+    err = np.stack([norm, np.zeros_like(t), np.zeros_like(t)], axis=1)
+    qdot = np.zeros((len(t), 3))
+    qdot[3, 1] = -0.7
+    m = tracking_metrics(t, err, qdot, np.zeros(len(t), bool), t > 12.0, 3.0, 5.0, 2)
+    last = norm[(t >= 8.0) & (t <= 13.0)]
+    assert m['last_lap_max_mm'] == pytest.approx(3.0)
+    assert m['last_lap_rms_mm'] == pytest.approx(np.sqrt(np.mean(last ** 2)) * 1e3)
+    assert m['reach_s'] == pytest.approx(1.0)     # |dx| < 2 mm first at t = 4 s
+    assert m['settle_s'] == pytest.approx(7.5)    # below 2 mm for good after t = 10.5 s
+    assert m['peak_joint_speed'] == pytest.approx(0.7)
+    assert m['scaled_steps'] == 1 and m['damped_steps'] == 0
+
+
+def test_timing_figures_and_table():
+    fig = timing_figures(np.full(100, 1e-4))
+    assert fig['median_us'] == pytest.approx(100.0) and fig['n'] == 100
+    row = dict(trajectory='circle', controller='A0', diverged=False, last_lap_rms_mm=None,
+               last_lap_max_mm=1.0, reach_s=0.5, peak_joint_speed=0.3, damped_steps=0,
+               scaled_steps=2, error_steps=0)
+    text = tracking_table([row])
+    assert 'circle / A0' in text and 'n/a' in text
+
+
+def test_help_and_unknown_suite(capsys):
+    with pytest.raises(SystemExit) as exc:
+        benchmark.main(['--help'])
+    assert exc.value.code == 0
+    assert benchmark.main(['nonsense']) == 2
+    assert 'unknown suite' in capsys.readouterr().err
