@@ -25,7 +25,8 @@ def render(headers, rows, formats):
 def tracking_table(rows):
     """Return the tracking table (one row per controller and trajectory)."""
     headers = ('trajectory / controller', 'last-lap RMS mm', 'last-lap max mm',
-               'reach 2 mm s', 'stay < 2 mm s', 'peak qdot rad/s', 'damped', 'scaled', 'ERROR steps')
+               'reach 2 mm s', 'stay < 2 mm s', 'peak qdot rad/s', 'damped', 'scaled',
+               'ERROR steps')
     data = [(f'{r["trajectory"]} / {r["controller"]}'
              + (' (diverged)' if r['diverged'] else ''),
              r['last_lap_rms_mm'], r['last_lap_max_mm'], r['reach_s'], r.get('settle_s'),
