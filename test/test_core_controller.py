@@ -215,3 +215,13 @@ def test_structural_settings_are_read_only():
         ctrl.set_config(ctrl.config.replace(hidden_sizes=(8, 8)))
     ctrl.set_config(ctrl.config.replace(kp_final=5.0))
     assert ctrl.config.kp_final == 5.0
+
+
+def test_reset_with_bad_x_is_not_applied_and_next_step_resets():
+    ctrl = DeepJacobianController()
+    assert ctrl.reset(X)
+    assert not ctrl.reset(np.array([np.nan, 0.0, 0.0]))
+    assert np.all(np.isfinite(ctrl.x_hat))
+    res = ctrl.step(**_args(x=X + 0.01))
+    assert res.ok
+    assert np.max(np.abs(res.estimated_errors)) < 1e-3   # reset to this x, not X (1 cm)

@@ -97,10 +97,20 @@ class DeepJacobianController:
 
     # ----------------------------------------------------------------- state
     def reset(self, x):
-        """Set every observer to x (eq1 initial condition x_hat_l(0) = x(0))."""
-        x = np.asarray(x, dtype=float).reshape(self.task_dim)
+        """
+        Set every observer to x (eq1 initial condition x_hat_l(0) = x(0)); return True.
+
+        Call it when a trajectory starts or after a gap in the inputs.  A
+        non-finite or wrong-sized x is not applied: the observers are instead
+        reset to the x of the next valid step, and False is returned.
+        """
+        x = np.asarray(x, dtype=float).ravel()
+        if x.shape != (self.task_dim,) or not np.all(np.isfinite(x)):
+            self._observers_ready = False
+            return False
         self.x_hat[:] = x
         self._observers_ready = True
+        return True
 
     def reset_learning(self):
         """Re-create the random initial weights and clear a latched fault."""

@@ -80,15 +80,14 @@ def implicit_correction(r, dt, kp, ks, variant, b, a, N):
     (xi(e) = e, s = sgn).  Returns e with r's shape.
     """
     r = np.asarray(r, dtype=float)
-    R = np.abs(r)
     c1, c2 = dt * kp, dt * ks
     if variant == 'tracking':
-        s = np.maximum(R - c2, 0.0) / (1.0 + c1)
-    else:
-        tol = 1e-15 + 1e-13 * float(np.max(R, initial=0.0))
-        s = np.array([_solve_region_scalar(v, c1, c2, b, a, N, tol)
-                      for v in R.ravel().tolist()]).reshape(R.shape)
-    return np.sign(r) * s
+        return np.sign(r) * (np.maximum(np.abs(r) - c2, 0.0) / (1.0 + c1))
+    values = r.ravel().tolist()
+    tol = 1e-15 + 1e-13 * max(map(abs, values), default=0.0)
+    out = [math.copysign(_solve_region_scalar(abs(v), c1, c2, b, a, N, tol), v) if v else 0.0
+           for v in values]
+    return np.array(out).reshape(r.shape)
 
 
 def observer_step(x_hat, x_new, net_velocity, dt, kp, ks, variant, b, a, N):

@@ -28,10 +28,7 @@ import numpy as np
 def all_finite(*arrays):
     """Return True when every element of every array is finite."""
     # A sum is non-finite iff an element is (or the sum overflows, also unsafe).
-    total = 0.0
-    for a in arrays:
-        total += float(a.sum())
-    return math.isfinite(total)
+    return math.isfinite(np.concatenate([np.ravel(a) for a in arrays]).sum())
 
 
 def damped_pinv(J, sigma_threshold, lambda_max):
@@ -64,7 +61,10 @@ def scale_to_velocity_limit(qdot, limit):
     The whole vector is scaled, keeping the task-space direction (as MoveIt
     Servo does); limit (rad/s) is a scalar or per-joint (m,).
     """
-    ratio = float(np.max(np.abs(qdot) / limit))
+    if np.ndim(limit) == 0:
+        ratio = max(map(abs, qdot.tolist())) / limit
+    else:
+        ratio = float(np.max(np.abs(qdot) / limit))
     if ratio > 1.0:
         return qdot / ratio, True
     return qdot, False
