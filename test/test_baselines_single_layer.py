@@ -37,6 +37,9 @@ def test_learning_outside_the_fitted_region_beats_the_frozen_fit():
     bad = closed_loop(frozen, ur5e_jacobian, laps=1, period=4.0)
     ctrl, _ = pretrained()
     out = closed_loop(ctrl, ur5e_jacobian, laps=4, period=4.0)
-    assert out['rms'][-1] < 1.5e-3
+    # A flipped adaptation sign gives about [72, 10, 1.5, 1.5] mm: both the
+    # first-lap and the last-lap bounds catch it.
+    assert out['rms'][0] < 0.2 * bad['rms'][0]
+    assert out['rms'][-1] < 1.0e-3
     assert out['rms'][-1] < 0.05 * bad['rms'][0]
     assert out['rms'][-1] < 0.3 * out['rms'][0]
