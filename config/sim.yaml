@@ -1,4 +1,19 @@
 # Parameters of the MuJoCo UR5e simulator node (sim_bridge), DESIGN.md section 3.
+# Descriptions, units and ranges: sim_bridge/sim_params.py (`ros2 param describe /sim <name>`).
 sim:
   ros__parameters:
-    mode: lockstep
+    mode: lockstep                  # realtime | lockstep (read-only)
+    publish_rate: 500.0             # Hz, one control period per publish (read-only)
+    physics_timestep: 0.001         # s, 2 substeps per 2 ms period (read-only)
+    # Paper's home, x ~ [0.2672, -0.5157, 0.5309] m (UR order, rad)
+    initial_positions: [1.8173, -1.4147, 1.3176, -1.5707963267948966, -1.5707963267948966, 0.0]
+    lockstep_timeout: 0.5           # s wall: advance without a command after this long
+    lockstep_wait_for_first_command: true
+    command_timeout_enabled: false  # false: hold the last command (forward_velocity_controller)
+    command_timeout: 0.1            # s sim time, only when enabled
+    pose_noise_std: 0.0             # m, Gaussian noise on the published tool0 position
+    pose_delay_steps: 0             # control periods of pose delay
+    pose_drop_probability: 0.0      # pose message loss (fault tests)
+    seed: 0
+    publish_jacobian: true          # /sim/jacobian, evaluation only
+    diagnostics_period: 0.5         # s wall

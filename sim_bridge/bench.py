@@ -114,7 +114,10 @@ def node_rtf(seconds=5.0, publish_rate=500.0, warmup=1.0, startup_timeout=30.0):
                 time.sleep(0.05)
             if not samples:
                 raise RuntimeError('no /joint_states from the sim node')
-            time.sleep(warmup + seconds)
+            time.sleep(warmup)
+            cpu0 = (_cpu_seconds(proc.pid), time.process_time(), len(samples))
+            time.sleep(seconds)
+            cpu1 = (_cpu_seconds(proc.pid), time.process_time(), len(samples))
             stop.set()
             spin.join(timeout=5.0)
         finally:
@@ -126,8 +129,18 @@ def node_rtf(seconds=5.0, publish_rate=500.0, warmup=1.0, startup_timeout=30.0):
         raise RuntimeError('too few lockstep samples')
     wall = window[-1][0] - window[0][0]
     sim = window[-1][1] - window[0][1]
+    steps = max(cpu1[2] - cpu0[2], 1)
     return {'node_rtf': sim / wall, 'node_steps_per_s': (len(window) - 1) / wall,
-            'node_seconds': wall}
+            'node_seconds': wall,
+            'node_cpu_us_per_step': (cpu1[0] - cpu0[0]) / steps * 1e6,
+            'responder_cpu_us_per_step': (cpu1[1] - cpu0[1]) / steps * 1e6}
+
+
+def _cpu_seconds(pid):
+    """Return user + system CPU seconds of process ``pid`` (Linux /proc)."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def _spin(executor, stop):
@@ -159,7 +172,9 @@ def main(argv=None):
           f'({res["core_step_us"]:.1f} us per {1e3 / args.rate:g} ms period)')
     if 'node_rtf' in res:
         print(f'sim node lockstep + trivial responder: real-time factor '
-              f'{res["node_rtf"]:.2f} ({res["node_steps_per_s"]:.0f} steps/s)')
+              f'{res["node_rtf"]:.2f} ({res["node_steps_per_s"]:.0f} steps/s; CPU per step: '
+              f'node {res["node_cpu_us_per_step"]:.0f} us, '
+              f'responder {res["responder_cpu_us_per_step"]:.0f} us)')
     for name, steps in res.get('servo_lag', {}).items():
         text = ', '.join(f'{a:.2f} rad/s: t63 {t63 * 1e3:.0f} ms, t95 {t95 * 1e3:.0f} ms'
                          for a, (t63, t95) in steps.items())

@@ -9,12 +9,15 @@ to the UR5e limit |qdot| <= pi rad/s, and tracked by the velocity servos of
 :mod:`sim_bridge.ur5e_model` (torque limited to 150 / 28 N m, gravity
 compensated).
 
-Servo lag (measured with ``python -m sim_bridge.bench --lag`` at the home
-configuration, a 0.2 rad/s step on one joint at a time, time to 63 % of the
-step): about 2-4 ms on joints 1-3 and 1-2 ms on joints 4-6, i.e. one or two
-control periods; after 5 periods (10 ms) every joint is within 5 % of the
-command.  Large steps are slower because the servo saturates at the torque
-limit (acceleration limited), as on the real arm.
+Servo lag (``python -m sim_bridge.bench --no-node --lag``: home
+configuration, a velocity step on one joint at a time, 1 ms physics step):
+a small 0.2 rad/s step reaches 63 % within 1-2 control periods (2-4 ms) on
+every joint and 95 % within 3-6 periods (6-12 ms; shoulder_lift and elbow are
+the slowest).  A full pi rad/s step is torque limited (acceleration limited,
+as on the real arm): 63 % after 22 / 36 / 12 ms on joints 1 / 2 / 3 and
+2-4 ms on the wrists.  When every joint is driven at full speed at once the
+coupling torques can exceed the 28 N m wrist limit and a wrist overshoots
+pi rad/s by up to ~15 % for a few periods.
 
 The measured pose may be corrupted for robustness studies (both off by
 default, seeded): Gaussian noise of standard deviation ``pose_noise_std``

@@ -19,7 +19,7 @@ Modes:
   on the robot.  With no command for ``lockstep_timeout`` s of wall time the
   node advances anyway (diagnostics WARN), except before the first command
   (``lockstep_wait_for_first_command``), when it re-publishes the initial
-  state so a late controller finds it.  Same commands in, same states out.
+  state every 0.1 s so a late controller finds it.  Same commands in, same states out.
 
 Commands follow forward_velocity_controller: a message with the wrong
 length or a non-finite value is dropped whole (throttled error, WARN on
@@ -51,6 +51,7 @@ from sim_bridge.sim_ros_params import declare_all
 
 COMMAND_TOPIC = '/forward_velocity_controller/commands'
 MAX_CATCH_UP = 5
+REPUBLISH_PERIOD = 0.1  # s, initial state re-sent until a controller answers
 
 
 class SimNode(Node):
@@ -93,10 +94,10 @@ class SimNode(Node):
                           callback_group=self._group)
         self._publish_state()
         if self.lockstep:
-            tick = min(self.p['lockstep_timeout'] / 2.0, 0.05)
+            tick = min(self.p['lockstep_timeout'] / 2.0, REPUBLISH_PERIOD / 2.0)
             self.create_timer(tick, self._on_lockstep_watchdog, callback_group=self._group)
         else:
-            self._rt_origin = (time.monotonic(), self.sim.step_count)
+            self._rt_origin = None  # set at the first tick: spinning may start later
             self.create_timer(self._period_ns * 1e-9, self._on_realtime_tick,
                               callback_group=self._group)
         self.get_logger().info(
@@ -140,15 +141,19 @@ class SimNode(Node):
             self._advance()
 
     def _on_lockstep_watchdog(self):
-        if time.monotonic() - self._last_publish_wall < self.p['lockstep_timeout']:
-            return
+        idle = time.monotonic() - self._last_publish_wall
         if not self._got_command and self.p['lockstep_wait_for_first_command']:
-            self._publish_state()
+            if idle >= min(self.p['lockstep_timeout'], REPUBLISH_PERIOD):
+                self._publish_state()
+            return
+        if idle < self.p['lockstep_timeout']:
             return
         self._counts['lockstep_timeouts'] += 1
         self._advance()
 
     def _on_realtime_tick(self):
+        if self._rt_origin is None:
+            self._rt_origin = (time.monotonic() - self._period_ns * 1e-9, self.sim.step_count)
         wall0, step0 = self._rt_origin
         due = int((time.monotonic() - wall0) / (self._period_ns * 1e-9)) + step0
         n = due - self.sim.step_count

@@ -27,8 +27,9 @@ SIM_PARAMS = (
              10.0, 2000.0, True, None),
     SimParam('physics_timestep', 0.001,
              'requested MuJoCo time step (s); the control period is split into '
-             'round(period / physics_timestep) equal substeps',
-             0.0001, 0.01, True, None),
+             'round(period / physics_timestep) equal substeps (servo gains are '
+             'stable up to 1 ms)',
+             0.0001, 0.001, True, None),
     SimParam('initial_positions', [float(v) for v in HOME_Q],
              'joint positions at start and on ~/reset (rad, 6 values, UR order)',
              None, None, False, None),

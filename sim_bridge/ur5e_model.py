@@ -65,10 +65,11 @@ VELOCITY_LIMIT = np.pi
 #: Joint position limits (rad): +-2 pi, elbow +-pi (ur_description).
 POSITION_LIMITS = (2 * np.pi, 2 * np.pi, np.pi, 2 * np.pi, 2 * np.pi, 2 * np.pi)
 
-#: Velocity-servo gains kv (N m s/rad).  Chosen for a velocity time constant
-#: of a few milliseconds at the home configuration (measured values in
-#: sim_bridge.sim_core).
-SERVO_GAINS = (800.0, 1200.0, 400.0, 30.0, 30.0, 10.0)
+#: Velocity-servo gains kv (N m s/rad): time constants of a few milliseconds
+#: (measured values in sim_bridge.sim_core).  Kept to kv * timestep / M_jj of
+#: about 1 or less at a 1 ms step (wrist_3: M_jj ~ 0.02 kg m^2): stiffer wrist
+#: gains oscillate against the torque clamp of implicitfast (seen at kv 50).
+SERVO_GAINS = (800.0, 1200.0, 400.0, 40.0, 25.0, 15.0)
 
 #: Assumed reflected rotor inertia (kg m^2) and viscous damping (N m s/rad).
 ARMATURE = (0.2, 0.2, 0.1, 0.02, 0.02, 0.02)
