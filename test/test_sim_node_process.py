@@ -9,7 +9,7 @@ from sensor_msgs.msg import JointState
 
 
 def test_sim_process_publishes_and_stops(ros, tmp_path):
-    """python -m sim_bridge.sim_node in realtime mode publishes /joint_states; SIGINT exits 0."""
+    """The realtime sim process publishes /joint_states and exits 0 on SIGINT."""
     got = Collector()
     ros.node('probe').create_subscription(JointState, '/joint_states', got,
                                           qos_profile_sensor_data)
