@@ -1,0 +1,145 @@
+"""
+Pre-training data near home from the MuJoCo UR5e core (no ROS), Section 4.
+
+The paper pre-trains the network offline on (q, qdot, xdot) collected only
+in a region around home.  Here the three major joints of
+:class:`sim_bridge.sim_core.UR5eSim` follow a smooth random reference
+
+    q_ref,k(t) = q_home,k + box * sum_i a_ki sin(w_ki t + phi_ki),  sum_i |a_ki| = 1,
+
+so q stays inside +-box of home, commanded as qdot = qdot_ref + k (q_ref - q)
+(wrists zero velocity).  The measured tool0 position x and q are sampled
+every control period (500 Hz) and the velocities come from central
+differences of the *measured* signals (dlc_ros.core.dataset.dataset_from_time_series),
+so nothing here hands the learner the true Jacobian.  A seeded random subset
+of the samples (far apart in time, so nearly independent) is the dataset.
+
+Also: :func:`jacobian_errors`, the relative error of J_hat against the
+simulator's exact Jacobian at given configurations (evaluation only), and
+:func:`lemniscate_configurations`, joint angles on the paper's lemniscate
+(Newton's method on the DH kinematics), where that error is reported.
+"""
+
+import numpy as np
+
+from dlc_ros.core.dataset import dataset_from_time_series, make_dataset
+from dlc_ros.trajectory import compose, shapes
+from sim_bridge import ur5e_kinematics as kin
+from sim_bridge.sim_core import UR5eSim
+
+MAJOR = 3  # shoulder_pan, shoulder_lift, elbow
+SINES = 4  # sinusoids per joint
+OMEGA = (1.0, 4.0)  # rad/s, range of the sinusoid frequencies
+FEEDBACK = 5.0  # 1/s, pulls q back onto q_ref (servo lag, clamping)
+
+
+def reference(rng, box):
+    """
+    Return f(t) -> (q_ref (m,), qdot_ref (m,)) for the major joints; |q_ref - home| <= box.
+
+    Random amplitudes (normalised to sum 1 per joint), frequencies in OMEGA
+    and phases, drawn from ``rng``.
+    """
+    a = rng.uniform(0.2, 1.0, (MAJOR, SINES))
+    a /= a.sum(axis=1, keepdims=True)
+    w = rng.uniform(*OMEGA, (MAJOR, SINES))
+    phi = rng.uniform(0.0, 2.0 * np.pi, (MAJOR, SINES))
+    home = kin.HOME_Q[:MAJOR]
+
+    def f(t):
+        arg = w * t + phi
+        return (home + box * np.sum(a * np.sin(arg), axis=1),
+                box * np.sum(a * w * np.cos(arg), axis=1))
+
+    return f
+
+
+def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None):
+    """
+    Drive the simulator near home and return (Dataset, info dict).
+
+    samples: dataset size S; box: half-width (rad) around HOME_Q of the
+    major joints; duration (s, default 40 ms of motion per sample, at least
+    60 s) of the recorded motion at the 500 Hz control period.
+    info: duration, period, raw sample count, q range (m, 2) rad, qdot RMS.
+    """
+    rng = np.random.default_rng(seed)
+    duration = max(60.0, 0.04 * samples) if duration is None else float(duration)
+    sim = UR5eSim()
+    dt = sim.control_period
+    steps = int(round(duration / dt))
+    f = reference(rng, box)
+    # start the reference at home: shift time so that q_ref(0) is as close as we can get
+    q_ref0, _ = f(0.0)
+    t = np.zeros(steps + 1)
+    q = np.zeros((steps + 1, MAJOR))
+    x = np.zeros((steps + 1, 3))
+    cmd = np.zeros(6)
+    for i in range(steps + 1):
+        t[i] = sim.time
+        q[i] = sim.q[:MAJOR]
+        x[i] = sim.tool0_position
+        # blend in the reference over the first second: no jump from home
+        ramp = min(1.0, t[i])
+        qr, vr = f(t[i])
+        qr = kin.HOME_Q[:MAJOR] + ramp * (qr - kin.HOME_Q[:MAJOR])
+        cmd[:MAJOR] = ramp * vr + FEEDBACK * (qr - q[i])
+        sim.set_velocity_command(cmd)
+        sim.step()
+        if progress is not None and i % 5000 == 0:
+            progress(i / steps)
+    series = dataset_from_time_series(t, q, x)
+    keep = int(round(1.0 / dt))  # drop the blend-in second
+    pool = np.arange(keep, len(series.q))
+    idx = np.sort(rng.choice(pool, size=min(samples, len(pool)), replace=False))
+    ds = make_dataset(series.q[idx], series.qdot[idx], series.xdot[idx])
+    info = {'duration': duration, 'period': dt, 'raw_samples': len(series.q),
+            'samples': len(ds.q), 'box': box, 'seed': seed,
+            'q_min': ds.q.min(axis=0).tolist(), 'q_max': ds.q.max(axis=0).tolist(),
+            'qdot_rms': np.sqrt(np.mean(ds.qdot ** 2, axis=0)).tolist()}
+    return ds, info
+
+
+def true_jacobians(qs):
+    """Return the simulator's exact 3x3 position Jacobians (K, 3, 3) at major angles qs."""
+    sim = UR5eSim()
+    out = []
+    for q in np.atleast_2d(qs):
+        sim.reset(np.concatenate([q, kin.HOME_Q[MAJOR:]]))
+        out.append(sim.jacobian()[:, :MAJOR])
+    return np.array(out)
+
+
+def jacobian_errors(jacobian_fn, qs):
+    """Return the relative errors ||J_hat - J||_F / ||J||_F (K,) at major angles qs (K, 3)."""
+    qs = np.atleast_2d(qs)
+    truth = true_jacobians(qs)
+    return np.array([np.linalg.norm(jacobian_fn(q) - J) / np.linalg.norm(J)
+                     for q, J in zip(qs, truth)])
+
+
+def lemniscate_configurations(count=50, iterations=50):
+    """
+    Return major joint angles (count, 3) on one lap of the paper's lemniscate.
+
+    Newton's method on the DH kinematics, continued along the path from the
+    paper's initial position (itself reached from home).
+    """
+    x_lap, _ = shapes.lemniscate(np.linspace(0.0, shapes.PAPER_PERIOD, count,
+                                             endpoint=False), shapes.PAPER_PERIOD, 1,
+                                 shapes.PAPER_CENTRE, shapes.PAPER_R1, shapes.PAPER_R2)
+    path = compose.move_plan(kin.tool0_position(kin.HOME_Q), shapes.PAPER_INITIAL_POSITION,
+                             1.0, rate=20.0).positions
+    wrists = kin.HOME_Q[MAJOR:]
+    q = kin.HOME_Q[:MAJOR].copy()
+    out = []
+    for k, target in enumerate(np.concatenate([path, x_lap])):
+        for _ in range(iterations):
+            full = np.concatenate([q, wrists])
+            r = target - kin.tool0_position(full)
+            if np.linalg.norm(r) < 1e-10:
+                break
+            q = q + np.linalg.lstsq(kin.position_jacobian(full)[:, :MAJOR], r, rcond=None)[0]
+        if k >= len(path):
+            out.append(q.copy())
+    return np.array(out)
