@@ -220,8 +220,13 @@ class ControllerNode(Node):
 
     def _fault(self, status, reason, counter):
         """Zero command, status, counted event and a throttled log for a rejected input."""
-        log = self.get_logger().error if status == 'ERROR' else self.get_logger().warning
-        log(f'{reason}: zero velocity commanded', throttle_duration_sec=1.0)
+        # one call site per severity: rclpy refuses a throttled site changing severity
+        if status == 'ERROR':
+            self.get_logger().error(f'{reason}: zero velocity commanded',
+                                    throttle_duration_sec=1.0)
+        else:
+            self.get_logger().warning(f'{reason}: zero velocity commanded',
+                                      throttle_duration_sec=1.0)
         self.board.event(status, reason, counter)
         self._zero_out(status, reason)
 
