@@ -32,7 +32,9 @@ class ControllerIO:
 
     def __init__(self, node, num_modules):
         self.node = node
-        self._labels = node.core.learning_state_labels()
+        labels = node.core.learning_state_labels()
+        # the labelled layout is the same every step: build it once
+        self._state_msg = cv.labelled_array(labels, [0.0] * len(labels))
         self.cmd = node.create_publisher(Float64MultiArray, COMMANDS, COMMAND_QOS)
         self.desired = node.create_publisher(PointStamped, DESIRED, COMMAND_QOS)
         self.error = node.create_publisher(Vector3Stamped, TRACKING_ERROR, COMMAND_QOS)
@@ -75,7 +77,8 @@ class ControllerIO:
         self.error.publish(cv.vector3_stamped(stamp, FRAME, res.tracking_error))
         for pub, err in zip(self.estimated, res.estimated_errors):
             pub.publish(cv.vector3_stamped(stamp, FRAME, err))
-        self.state.publish(cv.labelled_array(self._labels, res.learning_state()))
+        self._state_msg.data = res.learning_state().tolist()
+        self.state.publish(self._state_msg)
 
     def publish_diagnostics(self, msg):
         """Publish a DiagnosticArray."""

@@ -330,6 +330,8 @@ def main(argv=None):
     # Own signal handling: the context must still be valid to publish zeros on exit.
     rclpy.init(args=['controller', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGTERM, _raise_interrupt)
+    # also when started with SIGINT ignored (a background job of a script)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     node = None
     try:
         node = ControllerNode()
