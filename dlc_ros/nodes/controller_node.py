@@ -41,8 +41,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from dlc_ros.cli import parse
 from dlc_ros.core.controller import DeepJacobianController
-from dlc_ros.core.weights_io import WeightsFileError
 from dlc_ros.nodes.controller_io import ControllerIO
+from dlc_ros.nodes.controller_services import WeightsServices
 from dlc_ros.ros import controller_params as cp
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros import parameters
@@ -51,7 +51,7 @@ from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
 
 
-class ControllerNode(Node):
+class ControllerNode(WeightsServices, Node):
     """The ``dlc_controller`` node (see module docstring)."""
 
     def __init__(self, node_name='dlc_controller', *, context=None, parameter_overrides=None,
@@ -255,49 +255,6 @@ class ControllerNode(Node):
             ok, text = self.save_weights()
             if not ok:
                 self.get_logger().error(text, throttle_duration_sec=10.0)
-
-    # -------------------------------------------------------------- services
-    def save_weights(self, path=None):
-        """Write the weights to ``path`` or ``autosave_path``; return (ok, message)."""
-        path = path or self.p['autosave_path']
-        if not path:
-            return False, 'autosave_path is empty: nowhere to save'
-        try:
-            with self._lock:
-                self.core.save(path, {'node': self.get_name(), 'joints': self.controlled})
-        except OSError as exc:
-            return False, f'cannot save weights to {path}: {exc}'
-        return True, f'weights saved to {path}'
-
-    def load_weights(self):
-        """Load ``weights_file``; return (ok, message). Observers reset next step."""
-        path = self.p['weights_file']
-        if not path:
-            return False, 'weights_file is empty: nothing to load'
-        try:
-            with self._lock:
-                self.core.load(path)
-                self._primed = False
-        except (OSError, WeightsFileError) as exc:
-            return False, f'cannot load weights: {exc}'
-        return True, f'weights loaded from {path}'
-
-    def reset_learning(self):
-        """Reload ``weights_file`` or re-initialise randomly; observers reset."""
-        if self.p['weights_file']:
-            return self.load_weights()
-        with self._lock:
-            self.core.reset_learning()
-            self._primed = False
-        return True, f'weights re-initialised (seed {self.config.init_seed})'
-
-    def set_paused(self, paused):
-        """Pause (zero commands, learning frozen) or resume; return (ok, message)."""
-        with self._lock:
-            self.paused = bool(paused)
-            self.core.learning_enabled = self.config.learning_enabled and not self.paused
-            self._primed = False
-        return True, 'paused: zero commands, learning frozen' if paused else 'resumed'
 
     def stop(self):
         """Publish a zero command (and autosave) before the node goes away."""
