@@ -198,3 +198,20 @@ def test_non_finite_core_result_gives_zero_and_error_until_reset(ros):
     wait_for(fut.done, 5.0, 'reset_learning')
     assert fut.result().success
     assert np.any(robot.send() != 0.0)
+
+
+def test_error_then_warn_and_internal_exception_keep_node_running(rig):
+    node, robot = rig
+    robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    _assert_zero(robot.send(names=JOINT_NAMES[1:]))  # ERROR: missing joint
+    _assert_zero(robot.send(dt=1.0))  # then WARN from the same logging helper
+    assert node.board.status[0] == 'WARN'
+
+    def broken(*args, **kwargs):
+        raise RuntimeError('simulated bug')
+    real, node.core.step = node.core.step, broken
+    _assert_zero(robot.send())
+    assert node.board.counter('internal_errors') >= 1
+    node.core.step = real
+    assert np.any(robot.send() != 0.0)

@@ -42,14 +42,27 @@ class ControllerIO:
                                                 COMMAND_QOS) for i in range(num_modules)]
         self.state = node.create_publisher(Float64MultiArray, LEARNING_STATE, COMMAND_QOS)
         self.diag = node.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
-        node.create_subscription(JointState, JOINT_STATES, node.on_joint_state, SENSOR_QOS)
-        node.create_subscription(PoseStamped, POSE, node.on_pose, SENSOR_QOS)
-        node.create_subscription(MultiDOFJointTrajectory, TRAJECTORY, node.on_trajectory,
-                                 TRAJECTORY_SUB_QOS)
+        node.create_subscription(JointState, JOINT_STATES, self._guard(node.on_joint_state),
+                                 SENSOR_QOS)
+        node.create_subscription(PoseStamped, POSE, self._guard(node.on_pose), SENSOR_QOS)
+        node.create_subscription(MultiDOFJointTrajectory, TRAJECTORY,
+                                 self._guard(node.on_trajectory), TRAJECTORY_SUB_QOS)
         node.create_service(Trigger, '~/save_weights', self._trigger(node.save_weights))
         node.create_service(Trigger, '~/load_weights', self._trigger(node.load_weights))
         node.create_service(Trigger, '~/reset_learning', self._trigger(node.reset_learning))
         node.create_service(SetBool, '~/pause', self._on_pause)
+
+    def _guard(self, fn):
+        """Wrap a callback: an unexpected exception zeroes the command instead of the node."""
+        def callback(msg):
+            try:
+                fn(msg)
+            except Exception as exc:  # noqa: BLE001 - bad input must never end the node
+                reason = f'internal error in {fn.__name__}: {type(exc).__name__}: {exc}'
+                self.node.get_logger().error(reason, throttle_duration_sec=1.0)
+                self.node.board.event('ERROR', reason, 'internal_errors')
+                self.publish_command([0.0] * len(self.node.joints))
+        return callback
 
     @staticmethod
     def _trigger(fn):
