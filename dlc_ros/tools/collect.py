@@ -3,11 +3,9 @@ Pre-training data near home from the MuJoCo UR5e core (no ROS), Section 4.
 
 The paper pre-trains the network offline on (q, qdot, xdot) collected only
 in a region around home.  Here the three major joints of
-:class:`sim_bridge.sim_core.UR5eSim` follow a smooth random reference
-
-    q_ref,k(t) = q_home,k + box * sum_i a_ki sin(w_ki t + phi_ki),  sum_i |a_ki| = 1,
-
-so q stays inside +-box of home, commanded as qdot = qdot_ref + k (q_ref - q)
+:class:`sim_bridge.sim_core.UR5eSim` follow a smooth random reference q_ref
+(minimum-jerk moves between random waypoints inside +-box of home, see
+:func:`reference`), commanded as qdot = qdot_ref + k (q_ref - q)
 (wrists zero velocity).  The measured tool0 position x and q are sampled
 every control period (500 Hz) and the velocities come from central
 differences of the *measured* signals (dlc_ros.core.dataset.dataset_from_time_series),
@@ -28,28 +26,35 @@ from sim_bridge import ur5e_kinematics as kin
 from sim_bridge.sim_core import UR5eSim
 
 MAJOR = 3  # shoulder_pan, shoulder_lift, elbow
-SINES = 4  # sinusoids per joint
-OMEGA = (1.0, 4.0)  # rad/s, range of the sinusoid frequencies
+SEGMENT = (0.4, 1.2)  # s, range of the durations of the moves between waypoints
 FEEDBACK = 5.0  # 1/s, pulls q back onto q_ref (servo lag, clamping)
 
 
-def reference(rng, box):
+def reference(rng, box, duration):
     """
     Return f(t) -> (q_ref (m,), qdot_ref (m,)) for the major joints; |q_ref - home| <= box.
 
-    Random amplitudes (normalised to sum 1 per joint), frequencies in OMEGA
-    and phases, drawn from ``rng``.
+    Each joint moves independently through waypoints drawn uniformly in
+    [-box, box] around home (the first one is home), each move a
+    minimum-jerk profile of random duration in SEGMENT s, so the data cover
+    the box evenly and the joint velocities are not correlated.
     """
-    a = rng.uniform(0.2, 1.0, (MAJOR, SINES))
-    a /= a.sum(axis=1, keepdims=True)
-    w = rng.uniform(*OMEGA, (MAJOR, SINES))
-    phi = rng.uniform(0.0, 2.0 * np.pi, (MAJOR, SINES))
     home = kin.HOME_Q[:MAJOR]
+    count = int(duration / SEGMENT[0]) + 2
+    points = rng.uniform(-box, box, (MAJOR, count + 1))
+    points[:, 0] = 0.0
+    lengths = rng.uniform(*SEGMENT, (MAJOR, count))
+    starts = np.concatenate([np.zeros((MAJOR, 1)), np.cumsum(lengths, axis=1)], axis=1)
 
     def f(t):
-        arg = w * t + phi
-        return (home + box * np.sum(a * np.sin(arg), axis=1),
-                box * np.sum(a * w * np.cos(arg), axis=1))
+        q, v = np.zeros(MAJOR), np.zeros(MAJOR)
+        for k in range(MAJOR):
+            j = min(int(np.searchsorted(starts[k], t, side='right')) - 1, count - 1)
+            s = min(max((t - starts[k, j]) / lengths[k, j], 0.0), 1.0)
+            step = points[k, j + 1] - points[k, j]
+            q[k] = points[k, j] + step * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+            v[k] = step * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / lengths[k, j]
+        return home + q, v
 
     return f
 
@@ -68,9 +73,7 @@ def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None):
     sim = UR5eSim()
     dt = sim.control_period
     steps = int(round(duration / dt))
-    f = reference(rng, box)
-    # start the reference at home: shift time so that q_ref(0) is as close as we can get
-    q_ref0, _ = f(0.0)
+    f = reference(rng, box, duration)
     t = np.zeros(steps + 1)
     q = np.zeros((steps + 1, MAJOR))
     x = np.zeros((steps + 1, 3))
@@ -79,18 +82,14 @@ def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None):
         t[i] = sim.time
         q[i] = sim.q[:MAJOR]
         x[i] = sim.tool0_position
-        # blend in the reference over the first second: no jump from home
-        ramp = min(1.0, t[i])
         qr, vr = f(t[i])
-        qr = kin.HOME_Q[:MAJOR] + ramp * (qr - kin.HOME_Q[:MAJOR])
-        cmd[:MAJOR] = ramp * vr + FEEDBACK * (qr - q[i])
+        cmd[:MAJOR] = vr + FEEDBACK * (qr - q[i])
         sim.set_velocity_command(cmd)
         sim.step()
         if progress is not None and i % 5000 == 0:
             progress(i / steps)
     series = dataset_from_time_series(t, q, x)
-    keep = int(round(1.0 / dt))  # drop the blend-in second
-    pool = np.arange(keep, len(series.q))
+    pool = np.arange(len(series.q))
     idx = np.sort(rng.choice(pool, size=min(samples, len(pool)), replace=False))
     ds = make_dataset(series.q[idx], series.qdot[idx], series.xdot[idx])
     info = {'duration': duration, 'period': dt, 'raw_samples': len(series.q),

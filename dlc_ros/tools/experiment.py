@@ -1,13 +1,177 @@
-"""Run the paper experiment in simulation (executable ``experiment``)."""
+"""
+Run the paper's experiment in simulation (executable ``experiment``).
 
+::
+
+    experiment [--variant region|tracking|both] [--laps N] [--period T] [--out DIR]
+               [--mode lockstep|realtime] [--weights FILE] [--no-learning] [--config YAML]
+
+Section 4 of Matsuno and Cheah, end to end over ROS 2: pre-train near home
+(``pretrain``, cached as DIR/pretrained.npz), then per variant start the
+simulator, the controller (config/experiment_<variant>.yaml, loading the
+weights) and the recorder as separate processes, publish the desired
+trajectory home -> initial position -> lemniscate laps, record every contract
+topic to DIR/<variant>/run.mcap, stop, and write the report
+(DIR/<variant>/metrics.json and figures).  Child logs: DIR/<variant>/logs/.
+DIR/summary.json and the printed table summarise all variants.
+"""
+
+import argparse
+import json
+import os
 import sys
+import time
 
-from dlc_ros.cli import not_implemented
+from dlc_ros.cli import parse
+from dlc_ros.core.weights_io import read_weights, WeightsFileError
+from dlc_ros.tools import experiment_summary as summ
+from dlc_ros.tools.children import ChildError, REPO_ROOT
+from dlc_ros.trajectory import compose, shapes
+from sim_bridge import ur5e_kinematics as kin
+
+START = 4.0  # s of simulated time before the trajectory starts (recorder discovery)
+TAIL = 0.5  # s recorded after the last point
+RATE = 100.0  # Hz, trajectory points
+MOVE = 5.0  # s, home -> initial position and initial position -> c + r1
+
+
+def config_path(variant):
+    """Return the experiment's controller params file of ``variant``."""
+    return os.path.join(REPO_ROOT, 'config', f'experiment_{variant}.yaml')
+
+
+def make_plan(period, laps):
+    """Return the Plan: home -> initial position -> c + r1 -> ``laps`` laps of ``period`` s."""
+    return compose.lemniscate_plan(
+        period, laps, RATE, initial_position=shapes.PAPER_INITIAL_POSITION,
+        approach_duration=MOVE, start_position=kin.tool0_position(kin.HOME_Q),
+        start_duration=MOVE)
+
+
+def ensure_weights(args, log):
+    """Return the weights file: --weights, DIR/pretrained.npz if valid, else pre-train it."""
+    if args.weights:
+        read_weights(args.weights)  # refuse a bad file before anything starts
+        return os.path.abspath(args.weights)
+    path = os.path.abspath(os.path.join(args.out, 'pretrained.npz'))
+    if os.path.exists(path):
+        try:
+            read_weights(path)
+            log(f'experiment: reusing pre-trained weights {path}')
+            return path
+        except WeightsFileError as exc:
+            log(f'experiment: {exc}; pre-training again')
+    from dlc_ros.tools.pretrain_cli import build_weights, load_config, summary_lines
+    config = load_config(args.config) if args.config else None
+    s = build_weights(path, config=config, log=log)
+    for line in summary_lines(s):
+        log(f'pretrain: {line}')
+    with open(os.path.join(args.out, 'pretrain.json'), 'w', encoding='utf-8') as stream:
+        json.dump(s, stream, indent=2)
+    return path
+
+
+def session_spec(args, variant, weights, plan, num_modules):
+    """Return the run_session spec of one variant."""
+    from dlc_ros.tools.experiment_session import contract_topics
+    run_dir = os.path.abspath(os.path.join(args.out, variant))
+    os.makedirs(run_dir, exist_ok=True)
+    mcap = os.path.join(run_dir, 'run.mcap')
+    for stale in (mcap,):
+        if os.path.exists(stale):
+            os.remove(stale)
+    lap_start = START + plan.shape_start
+    meta = dict(lap_start=f'{lap_start:.9f}', lap_period=f'{args.period:g}',
+                laps=str(args.laps), variant=variant, bound='0.001',
+                trajectory_start=f'{START:.9f}', learning=str(not args.no_learning).lower(),
+                mode=args.mode, weights=weights)
+    ctrl = ['--params-file', config_path(variant)]
+    if args.config:
+        ctrl += ['--params-file', os.path.abspath(args.config)]
+    ctrl += ['-p', 'use_sim_time:=true', '-p', f'weights_file:={weights}']
+    if args.no_learning:
+        ctrl += ['-p', 'learning_enabled:=false']
+    return dict(
+        name=variant, run_dir=run_dir, log_dir=os.path.join(run_dir, 'logs'), mcap=mcap,
+        plan=plan, start=START, end=START + plan.duration + TAIL, lap_start=lap_start,
+        controller_ros_args=ctrl,
+        sim_ros_args=['--params-file', os.path.join(REPO_ROOT, 'config', 'sim.yaml'),
+                      '-p', f'mode:={args.mode}'],
+        recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
+                       '--metadata', *[f'{k}={v}' for k, v in meta.items()]],
+        timeout=30.0, startup_timeout=60.0)
+
+
+def run_variant(args, variant, weights, plan, num_modules, log):
+    """Run, record and report one variant; return its summary row dict."""
+    from dlc_ros.report.cli import run_report
+    from dlc_ros.tools.experiment_session import run_session
+    spec = session_spec(args, variant, weights, plan, num_modules)
+    log(f'{variant}: starting sim ({args.mode}), controller and recorder; '
+        f'{spec["end"]:.1f} s of simulated time (logs in {spec["log_dir"]})')
+    session = run_session(spec, log)
+    log(f'{variant}: done in {session["wall"]:.1f} s wall; writing the report ...')
+    report = run_report(spec['mcap'], spec['run_dir'])
+    row = summ.row(variant, report, spec, session)
+    with open(os.path.join(spec['run_dir'], 'summary.json'), 'w', encoding='utf-8') as f:
+        json.dump(row, f, indent=2)
+    return row
+
+
+def build_parser():
+    """Return the command-line parser of ``experiment``."""
+    p = argparse.ArgumentParser(
+        prog='experiment',
+        description='Run the paper experiment in simulation: pre-train near home, then sim, '
+                    'controller and recorder over ROS 2, lemniscate laps, report.')
+    p.add_argument('--variant', choices=('region', 'tracking', 'both'), default='both')
+    p.add_argument('--laps', type=int, default=3, help='lemniscate laps (default 3)')
+    p.add_argument('--period', type=float, default=shapes.PAPER_PERIOD,
+                   help='lap period T, s (default 20)')
+    p.add_argument('--out', default='runs/latest', help='run folder (default runs/latest)')
+    p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
+                   help='simulator mode (default lockstep: faster than real time)')
+    p.add_argument('--weights', help='pre-trained weights file (default: DIR/pretrained.npz, '
+                   'made on first use)')
+    p.add_argument('--no-learning', action='store_true',
+                   help='freeze the pre-trained weights (baseline)')
+    p.add_argument('--config', metavar='YAML', help='extra controller params file applied '
+                   'after config/experiment_<variant>.yaml')
+    return p
 
 
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros experiment``."""
-    return not_implemented('experiment', 'Run the paper experiment in simulation', argv)
+    args, _ = parse(build_parser(), argv)
+    if args.laps < 1 or not args.period > 0.0:
+        print('experiment: need --laps >= 1 and --period > 0', file=sys.stderr)
+        return 2
+    os.makedirs(args.out, exist_ok=True)
+
+    def log(text):
+        print(text, flush=True)
+
+    t0 = time.monotonic()
+    variants = ('region', 'tracking') if args.variant == 'both' else (args.variant,)
+    rows = []
+    try:
+        weights = ensure_weights(args, log)
+        num_modules = len(read_weights(weights)[0]['hidden_sizes']) - 1
+        plan = make_plan(args.period, args.laps)
+        with summ.ros_domain():
+            for variant in variants:
+                rows.append(run_variant(args, variant, weights, plan, num_modules, log))
+    except (ChildError, WeightsFileError, OSError, ValueError) as exc:
+        print(f'experiment: error: {exc}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('experiment: interrupted', file=sys.stderr)
+        return 130
+    wall = time.monotonic() - t0
+    summ.write(args.out, rows, wall, vars(args))
+    print(summ.table(rows))
+    print(f'experiment: wall time {wall:.1f} s; results in {os.path.abspath(args.out)}')
+    return 0
 
 
 if __name__ == '__main__':

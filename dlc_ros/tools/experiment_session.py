@@ -1,0 +1,164 @@
+"""
+One experiment run over ROS 2: sim, controller and recorder as child processes.
+
+The experiment's own node (``dlc_experiment``) publishes the desired
+trajectory (latched, DESIGN.md 2.1) with an explicit ``header.stamp`` = the
+start time S0 in simulated time, so the lap timing written into the
+recording's ``dlc_ros`` metadata (lap_start = S0 + Plan.shape_start) is exact
+before anything moves, and follows progress from the ``/diagnostics`` of the
+simulator (sim_time) and the controller (status).
+
+Start-up order, so that nothing that matters goes unrecorded: recorder,
+controller (its publishers exist at once), wait until the recorder has
+subscribed to the controller's topics and the controller to the trajectory,
+then the simulator; in lockstep it does not advance before the controller's
+first command.  The recorder then picks up the simulator's topics within its
+discovery period, well before S0 (checked, reported).  Stop: controller
+(zero command), simulator, recorder (finishes the MCAP).
+"""
+
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from dlc_ros.ros import conversions
+from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
+from dlc_ros.tools.children import ChildError, Children, wait_until
+
+TRAJECTORY_TOPIC = '/dlc_controller/trajectory'
+SIM_TOPICS = ('/joint_states', '/tcp_pose_broadcaster/pose', '/clock', '/sim/jacobian',
+              '/diagnostics')
+CONTROLLER_TOPICS = ('/forward_velocity_controller/commands', '/dlc_controller/desired_position',
+                     '/dlc_controller/tracking_error', '/dlc_controller/learning_state')
+
+
+def contract_topics(num_modules):
+    """Return every topic of DESIGN.md section 2 for a network with ``num_modules`` modules."""
+    est = tuple(f'/dlc_controller/estimated_error/l{i + 1}' for i in range(num_modules))
+    return SIM_TOPICS + CONTROLLER_TOPICS + est + (TRAJECTORY_TOPIC,)
+
+
+class Monitor:
+    """The experiment's node: trajectory publisher and diagnostics listener."""
+
+    def __init__(self, context):
+        self.node = rclpy.create_node('dlc_experiment', context=context)
+        self.pub = self.node.create_publisher(MultiDOFJointTrajectory, TRAJECTORY_TOPIC,
+                                              TRAJECTORY_PUB_QOS)
+        self.sim_time = 0.0
+        self.rtf = None
+        self.controller = {}
+        self.controller_errors = []
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
+
+    def _on_diag(self, msg):
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if st.name.startswith('sim'):
+                self.sim_time = float(values.get('sim_time', self.sim_time))
+                self.rtf = values.get('real_time_factor', self.rtf)
+            elif st.name.startswith('dlc_controller'):
+                self.controller = values
+                if values.get('status') == 'ERROR':
+                    self.controller_errors.append(values.get('reason', ''))
+
+    def subscribed_by(self, topic, node_name):
+        """Tell whether node ``node_name`` subscribes ``topic``."""
+        return any(info.node_name == node_name
+                   for info in self.node.get_subscriptions_info_by_topic(topic))
+
+    def publish_plan(self, plan, start):
+        """Publish ``plan`` (compose.Plan) to start at simulated time ``start`` (s)."""
+        self.pub.publish(conversions.trajectory_msg(
+            plan.times, plan.positions, plan.velocities, stamp=conversions.sec_to_time(start)))
+
+
+def run_session(spec, log=print):
+    """
+    Run one variant; return a dict (wall time, sim time, recorder readiness, exit codes).
+
+    ``spec`` keys: name, run_dir, log_dir, mcap, plan, start (S0), end (sim s to run to),
+    controller_ros_args, sim_ros_args, recorder_args, topics, timeout (wall s without
+    progress), startup_timeout.
+    """
+    ctx = Context()
+    rclpy.init(context=ctx)
+    children = Children(spec['log_dir'])
+    executor = SingleThreadedExecutor(context=ctx)
+    stop = threading.Event()
+    monitor = Monitor(ctx)
+    executor.add_node(monitor.node)
+    spinner = threading.Thread(target=_spin, args=(executor, stop), daemon=True)
+    spinner.start()
+    out = {'variant': spec['name']}
+    t_wall = time.monotonic()
+    try:
+        monitor.publish_plan(spec['plan'], spec['start'])
+        # no use_sim_time: the recorder's discovery timer must run before /clock exists
+        children.start('recorder', 'dlc_ros.recording.recorder_node', spec['recorder_args'])
+        children.start('controller', 'dlc_ros.nodes.controller_node', (),
+                       spec['controller_ros_args'])
+        up = spec['startup_timeout']
+        wait_until(lambda: monitor.pub.get_subscription_count() >= 2, up,
+                   'the controller and the recorder to subscribe the trajectory', children)
+        for topic in CONTROLLER_TOPICS:
+            wait_until(lambda t=topic: monitor.subscribed_by(t, 'recorder'), up,
+                       f'the recorder to subscribe {topic}', children)
+        children.start('sim', 'sim_bridge.sim_node', (), spec['sim_ros_args'])
+        wait_until(lambda: all(monitor.subscribed_by(t, 'recorder') for t in SIM_TOPICS), up,
+                   'the recorder to subscribe the simulator topics', children)
+        out['recorder_ready_sim_time'] = monitor.sim_time
+        if monitor.sim_time >= spec['start']:
+            log(f'{spec["name"]}: warning: the recorder subscribed the simulator topics only '
+                f'at sim time {monitor.sim_time:.2f} s (trajectory starts at '
+                f'{spec["start"]:.2f} s)')
+        out['startup_wall'] = time.monotonic() - t_wall
+        _follow(monitor, children, spec, log)
+        out['sim_time'] = monitor.sim_time
+    finally:
+        out['exit_codes'] = children.stop(['controller', 'sim', 'recorder'])
+        out['wall'] = time.monotonic() - t_wall
+        out['controller_errors'] = sorted(set(monitor.controller_errors))
+        stop.set()
+        spinner.join(timeout=5.0)
+        executor.shutdown(timeout_sec=1.0)
+        monitor.node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    if out['exit_codes'].get('recorder') not in (0, None):
+        raise ChildError(f'recorder exited with code {out["exit_codes"]["recorder"]} '
+                         f'(log {children.items["recorder"].log_path})')
+    return out
+
+
+def _follow(monitor, children, spec, log):
+    """Wait until sim time reaches spec['end'], printing progress; raise on a stall."""
+    end = spec['end']
+    last_t, last_change = -1.0, time.monotonic()
+    next_print = time.monotonic()
+    while monitor.sim_time < end:
+        children.check()
+        now = time.monotonic()
+        if monitor.sim_time != last_t:
+            last_t, last_change = monitor.sim_time, now
+        elif now - last_change > spec['timeout']:
+            raise ChildError(f'{spec["name"]}: simulated time stuck at {last_t:.2f} s for '
+                             f'{spec["timeout"]:g} s (logs in {spec["log_dir"]})')
+        if now >= next_print:
+            c = monitor.controller
+            err = c.get('tracking_error_norm')
+            err = f', |dx| {float(err) * 1e3:.2f} mm' if err else ''
+            log(f'{spec["name"]}: sim {monitor.sim_time:6.1f} / {end:.1f} s '
+                f'(real-time factor {monitor.rtf or "?"}; controller {c.get("status", "?")}'
+                f'{err})')
+            next_print = now + 5.0
+        time.sleep(0.05)
+
+
+def _spin(executor, stop):
+    while not stop.is_set():
+        executor.spin_once(timeout_sec=0.05)

@@ -1,0 +1,98 @@
+"""
+Summary of experiment runs: one row per variant, the printed table, summary.json.
+
+A row holds the last lap's tracking figures from the report (RMS and max of
+|Δx|, fractions within b and 2b of the region bound of eq16), the estimated
+error RMS of every module Δx̂_l = x - x̂_l (eq1) over the approach (trajectory
+start to the first lap), the first and the last lap, and the timing.
+"""
+
+import contextlib
+import json
+import os
+
+from dlc_ros.report import metrics
+from dlc_ros.report.loader import load_run
+
+
+@contextlib.contextmanager
+def ros_domain():
+    """Use ROS_DOMAIN_ID if set, else reserve a free one (localhost discovery)."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if 'ROS_DOMAIN_ID' in os.environ:
+        yield int(os.environ['ROS_DOMAIN_ID'])
+        return
+    from domain_coordinator import domain_id
+    with domain_id() as did:
+        os.environ['ROS_DOMAIN_ID'] = str(did)
+        try:
+            yield did
+        finally:
+            del os.environ['ROS_DOMAIN_ID']
+
+
+def approach_metrics(mcap, start, lap_start, bound):
+    """Metrics (report.metrics.window_metrics) of [start, lap_start) of a recording."""
+    run = load_run(mcap)
+    return metrics.window_metrics(
+        (start, lap_start), (run.tracking.t, run.tracking.v),
+        {k: (s.t, s.v) for k, s in run.estimated.items()}, {}, bound)
+
+
+def _est(window):
+    return {k: v['rms_norm'] for k, v in sorted(window['estimated'].items())}
+
+
+def row(variant, report, spec, session):
+    """Return the summary dict of one variant from its report and session."""
+    laps = report['laps']
+    last, first = laps[-1], laps[0]
+    approach = approach_metrics(spec['mcap'], spec['start'], spec['lap_start'],
+                                report['bound'])
+    tr = last['tracking']
+    return {
+        'variant': variant, 'run_dir': spec['run_dir'], 'laps': len(laps),
+        'last_lap': {k: tr[k] for k in ('samples', 'rms_norm', 'max_norm', 'frac_within_b',
+                                        'frac_within_2b')},
+        'first_lap_rms_norm': first['tracking']['rms_norm'],
+        'estimated_rms': {'approach': _est(approach), 'first_lap': _est(first),
+                          'last_lap': _est(last)},
+        'saturation_last_lap': last.get('saturation', {}),
+        'wall_seconds': session['wall'], 'sim_seconds': session.get('sim_time'),
+        'recorder_ready_sim_time': session.get('recorder_ready_sim_time'),
+        'controller_errors': session.get('controller_errors', []),
+        'figures': [os.path.join(spec['run_dir'], f) for f in report.get('figures', [])],
+    }
+
+
+def _mm(v):
+    return '-' if v is None else f'{v * 1e3:.2f}'
+
+
+def _pct(v):
+    return '-' if v is None else f'{v * 100:.1f}'
+
+
+def table(rows):
+    """Return the printed summary: the last lap of every variant."""
+    modules = sorted({m for r in rows for m in r['estimated_rms']['last_lap']})
+    head = (f'{"variant":<9} {"RMS|dx| mm":>10} {"max mm":>7} {"in b %":>7} {"in 2b %":>8} '
+            + ' '.join(f'{"est " + m + " mm":>16}' for m in modules) + f' {"wall s":>7}')
+    lines = ['last lap (estimated errors: approach -> last lap)', head, '-' * len(head)]
+    for r in rows:
+        t = r['last_lap']
+        est = ' '.join(f'{_mm(r["estimated_rms"]["approach"].get(m)) + " -> " + _mm(r["estimated_rms"]["last_lap"].get(m)):>16}'  # noqa: E501
+                       for m in modules)
+        lines.append(f'{r["variant"]:<9} {_mm(t["rms_norm"]):>10} {_mm(t["max_norm"]):>7} '
+                     f'{_pct(t["frac_within_b"]):>7} {_pct(t["frac_within_2b"]):>8} {est} '
+                     f'{r["wall_seconds"]:>7.1f}')
+    return '\n'.join(lines)
+
+
+def write(out_dir, rows, wall, options):
+    """Write out_dir/summary.json (rows, total wall time, command-line options)."""
+    path = os.path.join(out_dir, 'summary.json')
+    with open(path, 'w', encoding='utf-8') as stream:
+        json.dump({'options': options, 'wall_seconds': wall, 'variants': rows}, stream,
+                  indent=2)
+    return path
