@@ -25,12 +25,18 @@ DESIRED = '/dlc_controller/desired_position'
 TRACKING_ERROR = '/dlc_controller/tracking_error'
 ESTIMATED_ERROR = '/dlc_controller/estimated_error/l{}'
 LEARNING_STATE = '/dlc_controller/learning_state'
+SIM_JACOBIAN = '/sim/jacobian'
 
 
 class ControllerIO:
-    """The ROS interface of the controller node; ``num_modules`` = n - 2."""
+    """
+    The ROS interface of the controller node.
 
-    def __init__(self, node, num_modules):
+    ``num_modules`` = n - 2 estimated-error topics (0 for the baselines);
+    ``sim_jacobian``: subscribe /sim/jacobian (known_jacobian only).
+    """
+
+    def __init__(self, node, num_modules, sim_jacobian=False):
         self.node = node
         labels = node.core.learning_state_labels()
         # the labelled layout is the same every step: build it once
@@ -47,6 +53,9 @@ class ControllerIO:
         node.create_subscription(PoseStamped, POSE, self._guard(node.on_pose), SENSOR_QOS)
         node.create_subscription(MultiDOFJointTrajectory, TRAJECTORY,
                                  self._guard(node.on_trajectory), TRAJECTORY_SUB_QOS)
+        if sim_jacobian:
+            node.create_subscription(Float64MultiArray, SIM_JACOBIAN,
+                                     self._guard(node.on_sim_jacobian), SENSOR_QOS)
         node.create_service(Trigger, '~/save_weights', self._trigger(node.save_weights))
         node.create_service(Trigger, '~/load_weights', self._trigger(node.load_weights))
         node.create_service(Trigger, '~/reset_learning', self._trigger(node.reset_learning))

@@ -3,8 +3,12 @@ Deep-Jacobian learning controller node (executable ``controller``), DESIGN.md se
 
 Thin rclpy wrapper around ``dlc_ros.core.controller.DeepJacobianController``
 (Matsuno and Cheah: observers eq1/eq1a, update laws eq9-eq261, control laws
-eq16/eq16a).  Each new ``/joint_states`` message (with the pose of the same
-stamp when ``sync_pose``) is one control step with dt = stamp difference; the
+eq16/eq16a) or, by ``controller_type``, one of the issue-8 baselines
+(``dlc_ros.nodes.controller_choice``: known_jacobian alone subscribes
+``/sim/jacobian``; a service a baseline cannot serve answers success=False).
+
+Each new ``/joint_states`` message (with the pose of the same stamp when
+``sync_pose``) is one control step with dt = stamp difference; the
 desired x_d, xdot_d come from the active ``/dlc_controller/trajectory`` and
 the k_p ramp clock t is the time since that trajectory started.  All outputs
 carry the joint state's stamp.
@@ -40,7 +44,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from dlc_ros.cli import parse
-from dlc_ros.core.controller import DeepJacobianController
+from dlc_ros.nodes import controller_choice as choice
 from dlc_ros.nodes.controller_io import ControllerIO
 from dlc_ros.nodes.controller_services import WeightsServices
 from dlc_ros.ros import controller_params as cp
@@ -66,11 +70,14 @@ class ControllerNode(WeightsServices, Node):
         self.joints = list(self.p['joint_names'])
         self.controlled = list(self.p['controlled_joints'])
         self._cmd_index = [self.joints.index(j) for j in self.controlled]
-        self.core = DeepJacobianController(self.config, len(self.controlled), 3)
-        if self.p['weights_file']:
-            self.core.load(self.p['weights_file'])
+        self.kind = self.p['controller_type']
+        self.core, self.sim_jacobian, self._seed = choice.build_controller(
+            self.kind, self.config, self.controlled, self.p['weights_file'])
+        # the frozen network never learns, whatever learning_enabled says
+        self._can_learn = self.kind != 'frozen_network'
         self._lock = threading.RLock()
-        self.board = StatusBoard(f'{self.get_name()}: deep Jacobian controller',
+        title = 'deep Jacobian' if self.kind == 'deep' else f'{self.kind} baseline'
+        self.board = StatusBoard(f'{self.get_name()}: {title} controller',
                                  self.p['hardware_id'])
         self.board.set('WARN', 'waiting for joint states')
         self.tracker = DesiredTracker()
@@ -87,14 +94,15 @@ class ControllerNode(WeightsServices, Node):
         self.add_on_set_parameters_callback(parameters.vetting_callback(
             lambda changes: cp.check_change(self.p, changes)))
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self.io = ControllerIO(self, self.core.network.num_modules)
+        self.io = ControllerIO(self, choice.estimated_error_modules(self.core),
+                               self.sim_jacobian is not None)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / self.p['watchdog_rate'], self._watchdog, clock=steady)
         self.create_timer(1.0 / self.p['publish_diagnostics_rate'], self._publish_diagnostics,
                           clock=steady)
         self.create_timer(self.p['autosave_period'], self._autosave, clock=steady)
         self.get_logger().info(
-            f'{self.config.variant} controller on {self.controlled}, hidden '
+            f'{self.kind} ({self.config.variant}) controller on {self.controlled}, hidden '
             f'{self.config.hidden_sizes}, weights '
             f'{self.p["weights_file"] or "random (seed %d)" % self.config.init_seed}')
 
@@ -104,8 +112,15 @@ class ControllerNode(WeightsServices, Node):
             for prm in params:
                 self.p[prm.name] = parameters.plain_value(prm.value)
             self.config = cp.config_from_values(self.p)
-            self.core.set_config(self.config)
-            self.core.learning_enabled = self.config.learning_enabled and not self.paused
+            if hasattr(self.core, 'set_config'):
+                self.core.set_config(self.config)
+            else:   # baselines read gains and limits from config at every step
+                self.core.config = self.config
+            self.core.learning_enabled = self.learning_flag()
+
+    def learning_flag(self):
+        """Return whether the core may learn now (config, pause, frozen type)."""
+        return self._can_learn and self.config.learning_enabled and not self.paused
 
     # ---------------------------------------------------------------- inputs
     def on_pose(self, msg):
@@ -156,6 +171,14 @@ class ControllerNode(WeightsServices, Node):
                 return
             self._control(t, msg.header.stamp, q, qdot, dt)
 
+    def on_sim_jacobian(self, msg):
+        """Store the simulator's true Jacobian (known_jacobian only)."""
+        with self._lock:
+            reason = self.sim_jacobian.update(msg.data)
+        if reason:
+            self.get_logger().error(f'{reason}: message dropped', throttle_duration_sec=1.0)
+            self.board.event('ERROR', reason, 'rejected_jacobians')
+
     def on_trajectory(self, msg):
         """Validate a desired trajectory (DESIGN.md 2.1); accept it or keep the current one."""
         arr = cv.trajectory_arrays(msg)
@@ -191,6 +214,13 @@ class ControllerNode(WeightsServices, Node):
             self._primed = False
             return self._zero_out('OK', 'idle: no trajectory received, holding position')
         x_d, xdot_d, t_traj, phase = desired
+        if self.sim_jacobian is not None and not self.sim_jacobian.ready:
+            self.get_logger().warning('known_jacobian: no /sim/jacobian received yet: zero '
+                                      'velocity commanded', throttle_duration_sec=1.0)
+            return self._zero_out('WARN', 'known_jacobian: no /sim/jacobian received yet')
+        if self._seed is not None:
+            choice.seed_estimate(self.core, self._seed, q)
+            self._seed = None
         if not self._primed:
             self.core.reset(x)
             self._primed = True

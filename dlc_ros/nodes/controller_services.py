@@ -4,7 +4,8 @@ Service handlers of the ``dlc_controller`` node: weights files, reset, pause.
 A mixin of :class:`dlc_ros.nodes.controller_node.ControllerNode` (it uses the
 node's ``core``, ``p``, ``config``, ``_lock`` and ``_primed``); each handler
 returns ``(success, message)`` for the std_srvs response built in
-``controller_io``.
+``controller_io``.  A baseline without weights files (or without a
+re-initialisation) answers success=False saying so.
 """
 
 from dlc_ros.core.weights_io import WeightsFileError
@@ -13,8 +14,13 @@ from dlc_ros.core.weights_io import WeightsFileError
 class WeightsServices:
     """~/save_weights, ~/load_weights, ~/reset_learning and ~/pause."""
 
+    def _unsupported(self, what):
+        return False, f'{what} is not supported by controller_type {self.kind!r}'
+
     def save_weights(self, path=None):
         """Write the weights to ``path`` or ``autosave_path``; return (ok, message)."""
+        if not hasattr(self.core, 'save'):
+            return self._unsupported('saving weights')
         path = path or self.p['autosave_path']
         if not path:
             return False, 'autosave_path is empty: nowhere to save'
@@ -27,6 +33,8 @@ class WeightsServices:
 
     def load_weights(self):
         """Load ``weights_file``; return (ok, message). Observers reset next step."""
+        if not hasattr(self.core, 'load'):
+            return self._unsupported('loading weights')
         path = self.p['weights_file']
         if not path:
             return False, 'weights_file is empty: nothing to load'
@@ -40,8 +48,10 @@ class WeightsServices:
 
     def reset_learning(self):
         """Reload ``weights_file`` or re-initialise randomly; observers reset."""
-        if self.p['weights_file']:
+        if self.p['weights_file'] and hasattr(self.core, 'load'):
             return self.load_weights()
+        if not hasattr(self.core, 'reset_learning'):
+            return self._unsupported('reset_learning without a weights_file')
         with self._lock:
             self.core.reset_learning()
             self._primed = False
@@ -51,6 +61,6 @@ class WeightsServices:
         """Pause (zero commands, learning frozen) or resume; return (ok, message)."""
         with self._lock:
             self.paused = bool(paused)
-            self.core.learning_enabled = self.config.learning_enabled and not self.paused
+            self.core.learning_enabled = self.learning_flag()
             self._primed = False
         return True, 'paused: zero commands, learning frozen' if paused else 'resumed'

@@ -8,13 +8,24 @@ is accepted only if ``ControllerConfig.validate()`` and the node checks pass;
 otherwise it is refused with the reason and the last good set is kept.
 """
 
+from dlc_ros.core.baselines import BASELINES
 from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
 from dlc_ros.ros.parameters import check_choices, NodeParam as P
 
 UR_JOINTS = ('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
              'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint')
 
+#: Values of ``controller_type``: the deep controller and the issue-8 baselines.
+CONTROLLER_TYPES = ('deep',) + tuple(BASELINES)
+
 NODE_SPECS = (
+    P('controller_type', 'string', 'deep',
+      'controller hosted: deep (the paper\'s deep Jacobian controller) or a baseline '
+      '(dlc_ros.core.baselines): known_jacobian (EVALUATION ONLY: the simulator\'s true '
+      'Jacobian, subscribes /sim/jacobian, zero command until one arrives), frozen_network '
+      'and tracking_only (load weights_file), adaptive_jacobian, single_layer, broyden and '
+      'rls (initial Jacobian: the deep network of weights_file at the first joint state)',
+      read_only=True, choices=CONTROLLER_TYPES),
     P('joint_names', 'string_array', UR_JOINTS,
       'all joints of the command vector, in the order of '
       '/forward_velocity_controller/commands (UR order)', read_only=True),
@@ -64,6 +75,9 @@ def config_from_values(values):
 
 def check_node_values(values):
     """Return a reason if the node settings in ``values`` are inconsistent, else ''."""
+    reason = check_choices(NODE_SPECS, {'controller_type': values['controller_type']})
+    if reason:
+        return reason
     joints, controlled = list(values['joint_names']), list(values['controlled_joints'])
     if len(set(joints)) != len(joints):
         return f'joint_names {joints} contains duplicates'
