@@ -8,7 +8,9 @@
 #   pre-training region and tracking control diverges (160 mm);
 #   alpha = 4, beta = 0.1: tracking 1.74 mm (96 % of the lap within 2b; learning frozen
 #   15.9 mm), region 1.59 mm (100 % within 2b; frozen 2.96 mm).
-# docs/experiment.md has the numbers of the MuJoCo closed loop over ROS.
+# The MuJoCo closed loop of this package agrees (docs/experiment.md): paper gains, tracking
+# diverges (194 mm) and region ends in a non-finite fault; these gains over ROS in lockstep
+# (scripts/run_experiment.sh): tracking 1.48 mm, region 1.52 mm with 100 % within 2b.
 # Use: experiment --variant tracking (or controller --ros-args --params-file this file)
 dlc_controller:
   ros__parameters:
@@ -47,6 +49,7 @@ dlc_controller:
     command_norm_limit: 50.0
     weight_norm_limit: 10000.0
     # node plumbing
+    controller_type: deep
     joint_names: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint,
                   wrist_1_joint, wrist_2_joint, wrist_3_joint]
     controlled_joints: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint]

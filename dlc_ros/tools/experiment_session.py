@@ -112,10 +112,10 @@ def run_session(spec, log=print):
         children.start('sim', 'sim_bridge.sim_node', (), spec['sim_ros_args'])
         wait_until(lambda: all(monitor.subscribed_by(t, 'recorder') for t in SIM_TOPICS), up,
                    'the recorder to subscribe the simulator topics', children)
-        out['recorder_ready_sim_time'] = monitor.sim_time
+        # the last /diagnostics stamp, a lower bound (the summary has the first recorded stamps)
         if monitor.sim_time >= spec['start']:
             log(f'{spec["name"]}: warning: the recorder subscribed the simulator topics only '
-                f'at sim time {monitor.sim_time:.2f} s (trajectory starts at '
+                f'after sim time {monitor.sim_time:.2f} s (trajectory starts at '
                 f'{spec["start"]:.2f} s)')
         out['startup_wall'] = time.monotonic() - t_wall
         _follow(monitor, children, spec, log)

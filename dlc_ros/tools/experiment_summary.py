@@ -32,11 +32,19 @@ def ros_domain():
 
 
 def approach_metrics(mcap, start, lap_start, bound):
-    """Metrics (report.metrics.window_metrics) of [start, lap_start) of a recording."""
+    """
+    Return (metrics of [start, lap_start), first recorded stamps) of a recording.
+
+    Metrics as report.metrics.window_metrics; first stamps (s, sim time) of
+    the measured pose and of the tracking error show that the recording
+    covers the run from before the trajectory start.
+    """
     run = load_run(mcap)
+    first = {'pose': float(run.actual.t[0]) if len(run.actual.t) else None,
+             'tracking_error': float(run.tracking.t[0]) if len(run.tracking.t) else None}
     return metrics.window_metrics(
         (start, lap_start), (run.tracking.t, run.tracking.v),
-        {k: (s.t, s.v) for k, s in run.estimated.items()}, {}, bound)
+        {k: (s.t, s.v) for k, s in run.estimated.items()}, {}, bound), first
 
 
 def _est(window):
@@ -47,8 +55,8 @@ def row(variant, report, spec, session):
     """Return the summary dict of one variant from its report and session."""
     laps = report['laps']
     last, first = laps[-1], laps[0]
-    approach = approach_metrics(spec['mcap'], spec['start'], spec['lap_start'],
-                                report['bound'])
+    approach, first_stamps = approach_metrics(spec['mcap'], spec['start'],
+                                              spec['lap_start'], report['bound'])
     tr = last['tracking']
     return {
         'variant': variant, 'run_dir': spec['run_dir'], 'laps': len(laps),
@@ -59,8 +67,9 @@ def row(variant, report, spec, session):
                           'last_lap': _est(last)},
         'saturation_last_lap': last.get('saturation', {}),
         'wall_seconds': session['wall'], 'sim_seconds': session.get('sim_time'),
-        'recorder_ready_sim_time': session.get('recorder_ready_sim_time'),
+        'first_recorded_stamps': first_stamps,
         'controller_errors': session.get('controller_errors', []),
+        'exit_codes': session.get('exit_codes', {}),
         'figures': [os.path.join(spec['run_dir'], f) for f in report.get('figures', [])],
     }
 

@@ -1,0 +1,91 @@
+"""The ``experiment`` executable: arguments, plan timing, start-up checks (no long runs)."""
+
+import argparse
+import json
+
+import pytest
+
+from dlc_ros.tools import experiment
+from dlc_ros.tools.children import Children, ChildError
+from dlc_ros.tools.experiment_summary import table
+
+
+def test_help_exits_zero(capsys):
+    with pytest.raises(SystemExit) as exc:
+        experiment.main(['--help'])
+    assert exc.value.code == 0
+    assert '--variant' in capsys.readouterr().out
+
+
+def test_plan_goes_home_initial_position_laps():
+    from dlc_ros.trajectory import shapes
+    from sim_bridge.ur5e_kinematics import HOME_Q, tool0_position
+    plan = experiment.make_plan(8.0, 2)
+    assert plan.shape_start == pytest.approx(2 * experiment.MOVE)
+    assert plan.duration == pytest.approx(2 * experiment.MOVE + 16.0)
+    assert plan.positions[0] == pytest.approx(tool0_position(HOME_Q))
+    i = int(round(experiment.MOVE * experiment.RATE))
+    assert plan.times[i] == pytest.approx(experiment.MOVE)
+    assert plan.positions[i] == pytest.approx(shapes.PAPER_INITIAL_POSITION)
+
+
+def test_session_spec_carries_the_lap_timing(tmp_path):
+    args = argparse.Namespace(out=str(tmp_path), period=8.0, laps=2, no_learning=True,
+                              mode='lockstep', config=None)
+    plan = experiment.make_plan(8.0, 2)
+    spec = experiment.session_spec(args, 'region', '/w.npz', plan, 2)
+    meta = dict(a.split('=', 1) for a in spec['recorder_args']
+                [spec['recorder_args'].index('--metadata') + 1:])
+    assert float(meta['lap_start']) == pytest.approx(experiment.START + plan.shape_start)
+    assert meta['lap_period'] == '8' and meta['laps'] == '2' and meta['variant'] == 'region'
+    assert '/dlc_controller/estimated_error/l2' in spec['recorder_args']
+    assert 'learning_enabled:=false' in spec['controller_ros_args']
+    assert 'use_sim_time:=true' in spec['controller_ros_args']
+    assert spec['controller_ros_args'][1].endswith('config/experiment_region.yaml')
+    assert spec['end'] == pytest.approx(experiment.START + plan.duration + experiment.TAIL)
+
+
+def test_bad_weights_file_is_refused_before_anything_starts(tmp_path, capsys):
+    bad = tmp_path / 'bad.npz'
+    bad.write_text('not weights')
+    rc = experiment.main(['--weights', str(bad), '--out', str(tmp_path / 'out'),
+                          '--variant', 'tracking'])
+    assert rc == 1
+    assert 'not a readable .npz weights file' in capsys.readouterr().err
+    assert not (tmp_path / 'out' / 'tracking').exists()
+
+
+def test_a_dying_child_is_named_with_its_log(tmp_path):
+    children = Children(str(tmp_path))
+    child = children.start('broken', 'dlc_ros.nodes.no_such_module')
+    child.proc.wait(timeout=30.0)
+    with pytest.raises(ChildError, match='broken exited with code 1') as exc:
+        children.check()
+    assert 'No module named' in str(exc.value)
+    assert children.stop(['broken'])['broken'] == 1
+
+
+def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
+    import yaml
+    from dlc_ros.tools.children import REPO_ROOT
+    for variant in ('region', 'tracking'):
+        with open(f'{REPO_ROOT}/config/{variant}.yaml') as f:
+            paper = yaml.safe_load(f)['dlc_controller']['ros__parameters']
+        with open(experiment.config_path(variant)) as f:
+            ours = yaml.safe_load(f)['dlc_controller']['ros__parameters']
+        diff = {k for k in paper if paper[k] != ours[k]}
+        assert set(ours) == set(paper)
+        assert diff == {f'{g}_{n}' for g in ('alpha', 'beta')
+                        for n in ('module_input', 'module_output', 'tracking_input',
+                                  'tracking_output')}
+        assert all(ours[k] == (4.0 if k.startswith('alpha') else 0.1) for k in diff)
+
+
+def test_summary_table_formats_rows():
+    row = {'variant': 'region', 'wall_seconds': 12.0,
+           'last_lap': {'rms_norm': 0.0015, 'max_norm': 0.003, 'frac_within_b': 0.5,
+                        'frac_within_2b': 0.99},
+           'estimated_rms': {'approach': {'l1': 0.002}, 'last_lap': {'l1': 0.001}}}
+    text = table([row])
+    assert 'region' in text and '1.50' in text and '99.0' in text and '2.00 -> 1.00' in text
+    json.dumps(row)
