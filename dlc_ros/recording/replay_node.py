@@ -60,6 +60,9 @@ def main(argv=None):
                             start=args.start, clock=args.clock is not None,
                             clock_rate=args.clock or 100.0, loop=args.loop)
         if not replayer.recording.complete:
+            if not replayer.recording.recovered:
+                # nothing readable at all: an unreadable file, not a killed recording
+                raise ValueError(f'unreadable: {replayer.recording.describe()}')
             print(f'replay: warning: {replayer.recording.describe()}', file=sys.stderr)
         spinner.start()
         if args.wait_subscribers > 0.0:
