@@ -229,11 +229,14 @@ class Loop:
         return np.array(self.commands.last().data)
 
     def wait_diag(self, who, level, text='', timeout=10.0, after=0):
-        """Wait for a /diagnostics status of ``who`` at ``level`` whose message has ``text``."""
+        """Wait for a /diagnostics status of ``who`` at ``level`` mentioning ``text``."""
         def found():
             for arr in self.diag.all()[after:]:
                 for st in arr.status:
-                    if who in st.name and st.level == LEVEL[level] and text in st.message:
+                    if who not in st.name or st.level != LEVEL[level]:
+                        continue
+                    # the reason is the message, or a key/value such as last_event
+                    if text in st.message or any(text in kv.value for kv in st.values):
                         return st
             return None
         return wait_for(found, timeout, f'{level} from {who} mentioning {text!r}')
