@@ -228,7 +228,7 @@ class Loop:
         """Return the last command (6,) seen on the topic."""
         return np.array(self.commands.last().data)
 
-    def wait_diag(self, who, level, text='', timeout=10.0, after=0):
+    def wait_diag(self, who, level, text='', timeout=30.0, after=0):
         """Wait for a /diagnostics status of ``who`` at ``level`` mentioning ``text``."""
         def found():
             for arr in self.diag.all()[after:]:

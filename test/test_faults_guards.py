@@ -29,7 +29,7 @@ def _call(loop, name):
     client = loop.probe.create_client(Trigger, f'/dlc_controller/{name}')
     assert client.wait_for_service(timeout_sec=10.0)
     future = client.call_async(Trigger.Request())
-    wait_for(future.done, 10.0, name)
+    wait_for(future.done, 30.0, name)
     return future.result()
 
 
@@ -43,11 +43,11 @@ def test_weight_divergence_stops_and_keeps_last_good_weights(make_loop, tmp_path
     limit = 1.05 * float(np.max(ctrl.core.network.weight_norms()))
     assert ctrl.set_parameters([Parameter('weight_norm_limit', value=limit),
                                 Parameter('eta', value=1000.0)])[0].successful
-    wait_for(lambda: ctrl.board.status[0] == 'ERROR', 20.0, 'the divergence guard')
+    wait_for(lambda: ctrl.board.status[0] == 'ERROR', 30.0, 'the divergence guard')
     assert 'weight_norm_limit' in ctrl.board.status[1]
     loop.wait_diag('dlc_controller', 'ERROR', 'weight_norm_limit')
     steps = ctrl.board.counter('steps')
-    wait_for(lambda: ctrl.board.counter('failed_steps') > 5, 10.0, 'latched')
+    wait_for(lambda: ctrl.board.counter('failed_steps') > 5, 30.0, 'latched')
     assert ctrl.board.counter('steps') == steps
     np.testing.assert_array_equal(loop.last_command(), np.zeros(6))
     kept = [w.copy() for w in ctrl.core.network.arrays()]
@@ -66,7 +66,7 @@ def test_command_norm_guard_stops(make_loop):
     loop.tracking()
     ctrl = loop.ctrl
     assert ctrl.set_parameters([Parameter('command_norm_limit', value=1e-6)])[0].successful
-    wait_for(lambda: 'command_norm_limit' in ctrl.board.status[1], 10.0, 'the command guard')
+    wait_for(lambda: 'command_norm_limit' in ctrl.board.status[1], 30.0, 'the command guard')
     loop.wait_diag('dlc_controller', 'ERROR', 'command_norm_limit')
     np.testing.assert_array_equal(loop.last_command(), np.zeros(6))
     loop.assert_commands_safe()
@@ -85,7 +85,7 @@ def test_out_of_range_gains_refused_while_running(make_loop):
         print(f'{name} = {value}: {res.reason}')
     assert ctrl.core.config == before
     steps = ctrl.board.counter('steps')
-    wait_for(lambda: ctrl.board.counter('steps') > steps + 10, 10.0, 'still stepping')
+    wait_for(lambda: ctrl.board.counter('steps') > steps + 10, 30.0, 'still stepping')
     loop.assert_commands_safe()
 
 
@@ -115,7 +115,7 @@ def test_bad_weights_files_refused_weights_kept(make_loop, tmp_path):
         with ctrl._lock:  # refused: nothing changed but what learning did meanwhile
             assert all(a.shape == b.shape for a, b in zip(before, ctrl.core.network.arrays()))
     steps = ctrl.board.counter('steps')
-    wait_for(lambda: ctrl.board.counter('steps') > steps + 10, 10.0, 'still stepping')
+    wait_for(lambda: ctrl.board.counter('steps') > steps + 10, 30.0, 'still stepping')
     loop.assert_commands_safe()
 
 

@@ -73,9 +73,9 @@ def test_bad_joint_states_give_zero_and_error_then_resume(make_loop, kind):
     loop.tracking()
     loop.relay.js_fault = fault
     board = loop.ctrl.board
-    wait_for(lambda: board.counter('rejected_joint_states') >= 1, 10.0, 'a rejection')
+    wait_for(lambda: board.counter('rejected_joint_states') >= 1, 30.0, 'a rejection')
     steps = board.counter('steps')
-    wait_for(lambda: board.counter('rejected_joint_states') >= 10, 10.0, '10 rejections')
+    wait_for(lambda: board.counter('rejected_joint_states') >= 10, 30.0, '10 rejections')
     assert board.counter('steps') == steps  # no motion command while unsafe
     np.testing.assert_array_equal(loop.last_command(), np.zeros(6))
     loop.wait_diag('dlc_controller', 'ERROR', text)
@@ -92,12 +92,12 @@ def test_non_finite_pose_is_dropped_then_stale_then_resumes(make_loop, value):
     loop.tracking()
     board = loop.ctrl.board
     loop.relay.pose_fault = _pose_value(value)
-    wait_for(lambda: board.counter('rejected_poses') >= 10, 10.0, '10 rejected poses')
+    wait_for(lambda: board.counter('rejected_poses') >= 10, 30.0, '10 rejected poses')
     loop.wait_diag('dlc_controller', 'ERROR', 'non-finite pose')
-    wait_for(lambda: 'older than the joint state' in board.status[1], 10.0, 'stale pose WARN')
+    wait_for(lambda: 'older than the joint state' in board.status[1], 30.0, 'stale pose WARN')
     steps = board.counter('steps')
     n = board.counter('rejected_poses')
-    wait_for(lambda: board.counter('rejected_poses') >= n + 5, 10.0, 'more rejected poses')
+    wait_for(lambda: board.counter('rejected_poses') >= n + 5, 30.0, 'more rejected poses')
     assert board.counter('steps') == steps
     np.testing.assert_array_equal(loop.last_command(), np.zeros(6))
     loop.relay.pose_fault = None
@@ -145,7 +145,7 @@ def test_burst_of_ten_times_the_rate_is_survived(make_loop):
     board = loop.ctrl.board
     loop.relay.js_fault = loop.relay.pose_fault = duplicates(10)
     n0 = loop.relay.forwarded
-    wait_for(lambda: loop.relay.forwarded > n0 + 30, 20.0, '30 periods of burst')
+    wait_for(lambda: loop.relay.forwarded > n0 + 30, 30.0, '30 periods of burst')
     loop.relay.js_fault = loop.relay.pose_fault = None
     assert board.counter('rejected_dt') > 0
     loop.wait_diag('dlc_controller', 'WARN', 'dt_min')

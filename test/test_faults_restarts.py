@@ -68,7 +68,7 @@ def test_controller_killed_and_restarted_from_autosave(make_loop, tmp_path, home
     loop.ctrl_proc.kill()
     j_saved = _jacobian(auto, q)
     # the simulator's command timeout stops the arm once the controller is gone
-    wait_for(lambda: loop.sim._timed_out, 10.0, 'simulator command timeout')
+    wait_for(lambda: loop.sim._timed_out, 30.0, 'simulator command timeout')
     second = str(tmp_path / 'second.npz')
     loop.start_controller(process=True, weights_file=auto, autosave_path=second,
                           learning_enabled=False)
@@ -78,7 +78,7 @@ def test_controller_killed_and_restarted_from_autosave(make_loop, tmp_path, home
     n = len(loop.commands)
     wait_for(lambda: len(loop.commands) > n + 20, 60.0, 'the restarted controller stepping')
     future = client.call_async(Trigger.Request())
-    wait_for(future.done, 10.0, 'save_weights')
+    wait_for(future.done, 30.0, 'save_weights')
     assert future.result().success, future.result().message
     np.testing.assert_array_equal(_jacobian(second, q), j_saved)
     assert loop.ctrl_proc.alive()

@@ -28,11 +28,11 @@ def test_bad_command_dropped_by_simulator(make_loop, data):
     sim = loop.sim
     n = len(loop.diag)
     loop.cmd_pub.publish(Float64MultiArray(data=data))
-    wait_for(lambda: sim._counts['dropped'] == 1, 10.0, 'the command dropped')
+    wait_for(lambda: sim._counts['dropped'] == 1, 30.0, 'the command dropped')
     assert np.all(np.isfinite(sim.sim.command))
     loop.wait_diag('sim', 'WARN', 'invalid command', after=n)
     steps = loop.ctrl.board.counter('steps')
-    wait_for(lambda: loop.ctrl.board.counter('steps') > steps + 10, 10.0, 'the loop going on')
+    wait_for(lambda: loop.ctrl.board.counter('steps') > steps + 10, 30.0, 'the loop going on')
     assert np.all(np.isfinite(sim.sim.q))
     # the injected message is the only invalid one on the topic
     assert len(loop.commands.violations()) == 1

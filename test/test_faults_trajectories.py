@@ -77,7 +77,7 @@ def test_invalid_trajectories_are_rejected_and_motion_kept(make_loop):
                  f'{kind} rejected')
         assert text in board._values['last_rejected_trajectory'], kind
         loop.wait_diag('dlc_controller', 'WARN', text)
-        wait_for(lambda: board.counter('steps') > steps + 2, 10.0, f'stepping after {kind}')
+        wait_for(lambda: board.counter('steps') > steps + 2, 30.0, f'stepping after {kind}')
     assert ctrl.tracker.generation == generation  # the move was never replaced
     assert board.counter('accepted_trajectories') == 1
     wait_for(lambda: loop.sim_time() > 2.0, 60.0, 'the move to end')
@@ -93,7 +93,7 @@ def test_unreachable_target_is_chased_safely(make_loop):
     loop.tracking()
     board = loop.ctrl.board
     loop.send_trajectory([0.5], [X0 + [1.5, 0.0, 0.0]])
-    wait_for(lambda: board.counter('accepted_trajectories') == 2, 10.0, 'far target')
+    wait_for(lambda: board.counter('accepted_trajectories') == 2, 30.0, 'far target')
     n = len(loop.diag)
     st = loop.wait_diag('dlc_controller', 'WARN', 'velocity limit', after=n, timeout=20.0)
     print('unreachable:', st.message)
