@@ -36,7 +36,7 @@ import numpy as np
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import SetParametersResult
@@ -44,6 +44,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from dlc_ros.cli import parse
+from dlc_ros.ros.spin import spin_until_shutdown
 from sim_bridge import sim_messages as sm
 from sim_bridge.sim_core import UR5eSim
 from sim_bridge.sim_params import check
@@ -249,9 +250,7 @@ def main(argv=None):
         node = SimNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_shutdown(executor)
     except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
         print(f'sim: invalid parameter: {exc}', file=sys.stderr)
         return 2

@@ -30,7 +30,6 @@ frozen, false = resume with observers reset).
 
 import argparse
 import math
-import signal
 import sys
 import threading
 import time
@@ -39,7 +38,7 @@ import numpy as np
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -51,6 +50,7 @@ from dlc_ros.ros import controller_params as cp
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros import parameters
 from dlc_ros.ros.diagnostics import StatusBoard
+from dlc_ros.ros.spin import spin_until_stopped, StopOnSignal
 from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
 
@@ -307,10 +307,6 @@ class ControllerNode(WeightsServices, Node):
         return super().destroy_node()
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros controller``."""
     parser = argparse.ArgumentParser(
@@ -320,14 +316,16 @@ def main(argv=None):
     _, ros_args = parse(parser, argv)
     # Own signal handling: the context must still be valid to publish zeros on exit.
     rclpy.init(args=['controller', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGTERM, _raise_interrupt)
-    # also when started with SIGINT ignored (a background job of a script)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    # A flag, not an exception: a KeyboardInterrupt raised inside an rclpy call
+    # can surface as an unrelated error; installed also when SIGINT was ignored.
+    stop = StopOnSignal()
     node = None
     try:
         node = ControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        spin_until_stopped(executor, stop)
+    except KeyboardInterrupt:
         pass
     except Exception as exc:  # noqa: BLE001 - configuration errors end the process
         print(f'controller: {type(exc).__name__}: {exc}', file=sys.stderr)

@@ -28,7 +28,7 @@ import sys
 
 import numpy as np
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -37,6 +37,7 @@ from dlc_ros.cli import parse
 from dlc_ros.ros import conversions, parameters
 from dlc_ros.ros.parameters import NodeParam as P
 from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
+from dlc_ros.ros.spin import spin_until_shutdown
 from dlc_ros.trajectory import compose, shapes
 
 TOPIC = '/dlc_controller/trajectory'
@@ -162,9 +163,9 @@ def main(argv=None):
     node = None
     try:
         node = TrajectoryNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        spin_until_shutdown(executor)
     finally:
         if node is not None:
             node.destroy_node()

@@ -16,12 +16,13 @@ import argparse
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from dlc_ros.cli import parse
 from dlc_ros.recording.mcap_sink import COMPRESSION
 from dlc_ros.recording.recorder import Recorder
+from dlc_ros.ros.spin import spin_until_shutdown
 
 
 def build_parser():
@@ -86,9 +87,7 @@ def main(argv=None):
     try:
         recorder.start()
         node.get_logger().info(f'recording to {args.output}')
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_shutdown(executor)
     except (OSError, ValueError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
         return 1

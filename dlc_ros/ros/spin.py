@@ -1,0 +1,65 @@
+"""
+Spinning an executable's node until SIGINT/SIGTERM, without shutdown races.
+
+rclpy's own signal handler shuts the context down from the signal, while the
+executor may be in the middle of building a wait set or converting a callback
+argument; that surfaces as ``RCLError`` or a pybind ``RuntimeError`` instead of
+``ExternalShutdownException``.  Two remedies, one per kind of executable:
+
+* :func:`spin_until_shutdown` keeps rclpy's handler and treats any error raised
+  once the context is no longer valid as the shutdown itself.
+* :class:`StopOnSignal` (for nodes that must still publish after the signal,
+  like the controller's zero command) replaces the handler by a flag that the
+  loop in :func:`spin_until_stopped` polls between callbacks, so no exception
+  is ever raised inside rclpy.
+"""
+
+import signal
+import threading
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+
+def spin_until_shutdown(executor, context=None):
+    """Spin ``executor`` until its context shuts down; return normally then."""
+    ctx = context or rclpy.get_default_context()
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return
+    except Exception:
+        if ctx.ok():
+            raise
+
+
+class StopOnSignal:
+    """SIGINT and SIGTERM set :attr:`event` (installed on construction)."""
+
+    def __init__(self, signals=(signal.SIGINT, signal.SIGTERM)):
+        """Install the flag-setting handler for ``signals``."""
+        self.event = threading.Event()
+        for sig in signals:
+            signal.signal(sig, self._handler)
+
+    def _handler(self, signum, frame):
+        self.event.set()
+
+    @property
+    def requested(self):
+        """Return True once a stop signal arrived."""
+        return self.event.is_set()
+
+
+def spin_until_stopped(executor, stop, context=None, period=0.05):
+    """Run callbacks until ``stop`` (a StopOnSignal) is requested or the context ends."""
+    ctx = context or rclpy.get_default_context()
+    while not stop.requested and ctx.ok():
+        try:
+            executor.spin_once(timeout_sec=period)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return
+        except Exception:
+            if ctx.ok() and not stop.requested:
+                raise
+            return
