@@ -241,6 +241,25 @@ class Loop:
             return None
         return wait_for(found, timeout, f'{level} from {who} mentioning {text!r}')
 
+    def wait_status(self, who, status, text, timeout=30.0):
+        """
+        Wait until a /diagnostics entry of ``who`` reported ``status`` with ``text``.
+
+        Looks at every entry received so far (a status seen once is found, also
+        if it has changed since), at the current-status key/values: the level
+        of an entry can be a worse event of its period.  Return the index of
+        that array in :attr:`diag`.
+        """
+        def found():
+            for i, arr in enumerate(self.diag.all()):
+                for st in arr.status:
+                    values = {kv.key: kv.value for kv in st.values}
+                    if (who in st.name and values.get('status') == status
+                            and text in values.get('reason', '')):
+                        return i + 1  # never 0, which wait_for takes as not found
+            return None
+        return wait_for(found, timeout, f'status {status} of {who} mentioning {text!r}') - 1
+
     def assert_commands_safe(self):
         """Every command seen: 6 finite values within the velocity limit."""
         assert len(self.commands) > 0, 'no command was published'

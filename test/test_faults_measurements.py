@@ -86,7 +86,13 @@ def test_bad_joint_states_give_zero_and_error_then_resume(make_loop, kind):
 
 @pytest.mark.parametrize('value', [math.nan, math.inf, -math.inf])
 def test_non_finite_pose_is_dropped_then_stale_then_resumes(make_loop, value):
-    """The last valid pose serves until it is pose_max_age old; then zeros + WARN."""
+    """
+    The last valid pose serves until it is pose_max_age old; then zeros + WARN.
+
+    Each dropped pose is an ERROR event on /diagnostics, but the status it
+    reports is the one of the steps: WARN once the pose is stale, observed in
+    the recorded /diagnostics (not by polling a status that keeps changing).
+    """
     loop = make_loop(relay=True)
     loop.send_move(duration=2.0)
     loop.tracking()
@@ -94,12 +100,17 @@ def test_non_finite_pose_is_dropped_then_stale_then_resumes(make_loop, value):
     loop.relay.pose_fault = _pose_value(value)
     wait_for(lambda: board.counter('rejected_poses') >= 10, 30.0, '10 rejected poses')
     loop.wait_diag('dlc_controller', 'ERROR', 'non-finite pose')
-    wait_for(lambda: 'older than the joint state' in board.status[1], 30.0, 'stale pose WARN')
+    loop.wait_status('dlc_controller', 'WARN', 'older than the joint state')
     steps = board.counter('steps')
     n = board.counter('rejected_poses')
-    wait_for(lambda: board.counter('rejected_poses') >= n + 5, 30.0, 'more rejected poses')
-    assert board.counter('steps') == steps
-    np.testing.assert_array_equal(loop.last_command(), np.zeros(6))
+    # a command published before the WARN may still be on its way for a period
+    wait_for(lambda: board.counter('rejected_poses') >= n + 2, 30.0, 'more rejected poses')
+    first = len(loop.commands)
+    wait_for(lambda: board.counter('rejected_poses') >= n + 7, 30.0, 'more rejected poses')
+    assert board.counter('steps') == steps  # no step on a stale pose
+    stale = np.array([m.data for m in loop.commands.all()[first:]])
+    assert len(stale) > 0
+    np.testing.assert_array_equal(stale, 0.0)  # every command while stale is zero
     loop.relay.pose_fault = None
     _resumes(loop, steps)
     loop.assert_commands_safe()

@@ -127,7 +127,13 @@ class ControllerNode(WeightsServices, Node):
         """Store the measured tool0 position; step a joint state waiting for it."""
         x = cv.pose_position(msg)
         if not np.all(np.isfinite(x)):
-            self._fault('ERROR', f'non-finite pose {x.tolist()} dropped', 'rejected_poses')
+            reason = f'non-finite pose {x.tolist()} dropped'
+            self.get_logger().error(f'{reason}: zero velocity commanded',
+                                    throttle_duration_sec=1.0)
+            # an event, not the status: the steps on the last valid pose set that (OK, or
+            # WARN once it is older than pose_max_age), which /diagnostics must keep showing
+            self.board.event('ERROR', reason, 'rejected_poses')
+            self.io.publish_command(self._zero)
             return
         with self._lock:
             self._last_pose_wall = time.monotonic()
