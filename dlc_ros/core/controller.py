@@ -29,8 +29,8 @@ import numpy as np
 
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.control_law import control_command
-from dlc_ros.core.error_functions import (kp_ramp, region_error_and_potential, saturation,
-                                          sign, tracking_potential)
+from dlc_ros.core.error_functions import (kp_ramp, region_terms_of_floats, sign,
+                                          tracking_potential)
 from dlc_ros.core.network import ColumnNetworks
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv,
@@ -183,8 +183,8 @@ class DeepJacobianController:
         c, net = self.config, self.network
         m, p = self.num_joints, self.task_dim
         try:
-            q, qdot = (np.asarray(v, dtype=float).reshape(m) for v in (q, qdot))
-            x, x_d, xdot_d = (np.asarray(v, dtype=float).reshape(p) for v in (x, x_d, xdot_d))
+            q, qdot = _vector(q, m), _vector(qdot, m)
+            x, x_d, xdot_d = _vector(x, p), _vector(x_d, p), _vector(xdot_d, p)
             dt, t = float(dt), float(t)
         except (TypeError, ValueError) as exc:
             return self._error(f'bad input shape or type: {exc}')
@@ -194,8 +194,9 @@ class DeepJacobianController:
             return self._error('non-finite input (q, qdot, x, x_d, xdot_d or t)')
         if not (math.isfinite(dt) and dt > 0.0):
             return self._error(f'dt = {dt} s must be finite and > 0')
-        norms = net.weight_norms()
-        bad = _over_limit(norms, c.weight_norm_limit, net._names)
+        norm_list = _norms(net.arrays())
+        norms = np.array(norm_list)
+        bad = _over_limit(norm_list, c.weight_norm_limit, net._names)
         if bad:
             return self._error(bad, norms, latch=True)
         if not self._observers_ready:
@@ -209,8 +210,9 @@ class DeepJacobianController:
         if c.variant == 'tracking':
             E, S, P_track = dx, sign(dx), tracking_potential(dx)
         else:
-            E, P_track = region_error_and_potential(dx, c.region_bound, c.region_exponent)
-            S = saturation(dx, c.sat_width)
+            E, P_track, S = region_terms_of_floats(dx.tolist(), c.region_bound,
+                                                   c.region_exponent, c.sat_width)
+            E, S = np.array(E), np.array(S)
         J_pinv, sv, damped = damped_pinv(J, c.damping_sigma_threshold, c.damping_max)
         qdot_cmd = control_command(J, J_pinv, xdot_d, E, S, kp, c.ks)
         cmd_norm = math.sqrt(float(np.dot(qdot_cmd, qdot_cmd)))
@@ -233,11 +235,10 @@ class DeepJacobianController:
             pots[:-1] = tracking_potential(e_hat)
             pots[-1] = P_track
         else:
-            N = c.region_exponent
-            E_hat, pot_hat = region_error_and_potential(e_hat, c.observer_bound, N)
-            pots = np.empty(len(e_hat) + 1)
-            pots[:-1] = pot_hat
-            pots[-1] = P_track
+            rows = [region_terms_of_floats(row, c.observer_bound, c.region_exponent)
+                    for row in e_hat.tolist()]
+            E_hat = np.array([r[0] for r in rows]).reshape(e_hat.shape)
+            pots = np.array([r[1] for r in rows] + [P_track])
 
         # Update laws (eq9-eq261 or eq9a-eq261a), explicit Euler.
         reasons = []
@@ -266,9 +267,9 @@ class DeepJacobianController:
         c, net = self.config, self.network
         gain = dt * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
         new = euler_step(net, cache, qdot, E_hat, E, c, gain, c.estimated_error_learning)
-        norms = np.array([v if w is w_old else math.sqrt(np.vdot(w, w))
-                          for w, w_old, v in zip(new, net.arrays(), old_norms)])
-        if not np.all(np.isfinite(norms)):
+        norms = [v if w is w_old else math.sqrt(np.vdot(w, w))
+                 for w, w_old, v in zip(new, net.arrays(), old_norms.tolist())]
+        if not all(map(math.isfinite, norms)):
             return 'weight update produced non-finite values (rejected, weights kept)'
         bad = _over_limit(norms, c.weight_norm_limit, net._names)
         if bad:
@@ -276,6 +277,18 @@ class DeepJacobianController:
         n = net.num_layers
         net.W, net.Wo = new[:n], new[n:]
         return ''
+
+
+def _vector(v, n):
+    """Return v as a float (n,) array (no copy when it already is one)."""
+    if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64:
+        return v
+    return np.asarray(v, dtype=float).reshape(n)
+
+
+def _norms(arrays):
+    """Return the Frobenius norm of each array as a list of floats."""
+    return [math.sqrt(np.vdot(a, a)) for a in arrays]
 
 
 def _over_limit(norms, limit, names):

@@ -14,6 +14,8 @@ Error shaping functions of Section 2 and the gain schedule of Section 4.
 Every function is elementwise over arrays of any shape (b and a broadcast).
 """
 
+import math
+
 import numpy as np
 
 
@@ -59,6 +61,30 @@ def region_error_and_potential(dx, b, N):
     t = np.maximum(0.0, dx * dx / (b * b) - 1.0)
     tn1 = t ** (N - 1)
     return tn1 * dx, (tn1 * t).sum(axis=-1) / (2.0 * N)
+
+
+def region_terms_of_floats(values, b, N, a=None):
+    """
+    Return (xi list, P, sat list) of eq17, eq11, eq19 for a short list of floats.
+
+    Same arithmetic as region_error_and_potential / saturation with scalar
+    b and a, in plain floats: cheaper than numpy for the p = 3 vectors of
+    one control step.  sat list is None when a is None.
+    """
+    b2 = b * b
+    xi, pot = [], 0.0
+    for v in values:
+        t = v * v / b2 - 1.0
+        if not t > 0.0:
+            t = 0.0
+        tn1 = t ** (N - 1)
+        xi.append(tn1 * v)
+        pot += tn1 * t
+    sat = None
+    if a is not None:
+        k = 0.5 * np.pi / a
+        sat = [math.sin(k * min(max(v, -a), a)) for v in values]
+    return xi, pot / (2.0 * N), sat
 
 
 def region_potential(dx, b, N):

@@ -28,7 +28,7 @@ import numpy as np
 def all_finite(*arrays):
     """Return True when every element of every array is finite."""
     # A sum is non-finite iff an element is (or the sum overflows, also unsafe).
-    return math.isfinite(np.concatenate([np.ravel(a) for a in arrays]).sum())
+    return math.isfinite(np.concatenate(arrays, axis=None).sum())
 
 
 def damped_pinv(J, sigma_threshold, lambda_max):
