@@ -97,6 +97,7 @@ def session_spec(args, variant, weights, plan, num_modules):
         controller_ros_args=ctrl,
         sim_ros_args=['--params-file', os.path.join(REPO_ROOT, 'config', 'sim.yaml'),
                       '-p', f'mode:={args.mode}'],
+        topics=contract_topics(num_modules),
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
                        '--metadata', *[f'{k}={v}' for k, v in meta.items()]],
         timeout=30.0, startup_timeout=60.0)

@@ -8,12 +8,14 @@ recording's ``dlc_ros`` metadata (lap_start = S0 + Plan.shape_start) is exact
 before anything moves, and follows progress from the ``/diagnostics`` of the
 simulator (sim_time) and the controller (status).
 
-Start-up order, so that nothing that matters goes unrecorded: recorder,
-controller (its publishers exist at once), wait until the recorder has
-subscribed to the controller's topics and the controller to the trajectory,
-then the simulator; in lockstep it does not advance before the controller's
-first command.  The recorder then picks up the simulator's topics within its
-discovery period, well before S0 (checked, reported).  Stop: controller
+Start-up order, so that nothing that matters goes unrecorded: the
+experiment's node first offers every contract topic itself (placeholder
+publishers of the right type and the nodes' QoS, never publishing), the
+recorder is started and subscribes them all from the graph; only then come
+the controller (wait until it and the recorder subscribe the trajectory) and
+the simulator, so sim time cannot advance before every topic is recorded
+(whatever the mode and however slow the recorder's discovery is under load).
+The placeholders go once the real publishers are there.  Stop: controller
 (zero command), simulator, recorder (finishes the MCAP).
 """
 
@@ -21,13 +23,17 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dlc_ros.ros import conversions
-from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
+from dlc_ros.ros.qos import COMMAND_QOS, TRAJECTORY_PUB_QOS
 from dlc_ros.tools.children import ChildError, Children, wait_until
 
 TRAJECTORY_TOPIC = '/dlc_controller/trajectory'
@@ -37,9 +43,30 @@ CONTROLLER_TOPICS = ('/forward_velocity_controller/commands', '/dlc_controller/d
                      '/dlc_controller/tracking_error', '/dlc_controller/learning_state')
 
 
+#: Message type of every contract topic but the trajectory (and the estimated errors).
+TOPIC_TYPES = {'/joint_states': JointState, '/tcp_pose_broadcaster/pose': PoseStamped,
+               '/clock': Clock, '/sim/jacobian': Float64MultiArray,
+               '/diagnostics': DiagnosticArray,
+               '/forward_velocity_controller/commands': Float64MultiArray,
+               '/dlc_controller/desired_position': PointStamped,
+               '/dlc_controller/tracking_error': Vector3Stamped,
+               '/dlc_controller/learning_state': Float64MultiArray}
+ESTIMATED_ERROR_PREFIX = '/dlc_controller/estimated_error/'
+#: QoS of the placeholders: the one of every simulator and controller publisher (reliable,
+#: volatile, depth 10), so the recorder's request adapted to it matches the real publishers.
+PLACEHOLDER_QOS = COMMAND_QOS
+
+
+def topic_type(topic):
+    """Return the message class of contract topic ``topic`` (not the trajectory)."""
+    if topic.startswith(ESTIMATED_ERROR_PREFIX):
+        return Vector3Stamped
+    return TOPIC_TYPES[topic]
+
+
 def contract_topics(num_modules):
     """Return every topic of DESIGN.md section 2 for a network with ``num_modules`` modules."""
-    est = tuple(f'/dlc_controller/estimated_error/l{i + 1}' for i in range(num_modules))
+    est = tuple(f'{ESTIMATED_ERROR_PREFIX}l{i + 1}' for i in range(num_modules))
     return SIM_TOPICS + CONTROLLER_TOPICS + est + (TRAJECTORY_TOPIC,)
 
 
@@ -54,6 +81,7 @@ class Monitor:
         self.rtf = None
         self.controller = {}
         self.controller_errors = []
+        self.placeholders = {}
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
 
     def _on_diag(self, msg):
@@ -66,6 +94,23 @@ class Monitor:
                 self.controller = values
                 if values.get('status') == 'ERROR':
                     self.controller_errors.append(values.get('reason', ''))
+
+    def announce(self, topics):
+        """Offer ``topics`` (contract names) by placeholder publishers that never publish."""
+        self.placeholders = {t: self.node.create_publisher(topic_type(t), t, PLACEHOLDER_QOS)
+                             for t in topics}
+
+    def has_real_publisher(self, topic):
+        """Tell whether a node other than this one publishes ``topic``."""
+        me = self.node.get_name()
+        return any(info.node_name != me
+                   for info in self.node.get_publishers_info_by_topic(topic))
+
+    def retire_placeholders(self):
+        """Destroy the placeholder publishers (the real ones took over)."""
+        for pub in self.placeholders.values():
+            self.node.destroy_publisher(pub)
+        self.placeholders = {}
 
     def subscribed_by(self, topic, node_name):
         """Tell whether node ``node_name`` subscribes ``topic``."""
@@ -99,24 +144,26 @@ def run_session(spec, log=print):
     t_wall = time.monotonic()
     try:
         monitor.publish_plan(spec['plan'], spec['start'])
+        topics = [t for t in spec['topics'] if t != TRAJECTORY_TOPIC]
+        monitor.announce(topics)
+        up = spec['startup_timeout']
         # no use_sim_time: the recorder's discovery timer must run before /clock exists
         children.start('recorder', 'dlc_ros.recording.recorder_node', spec['recorder_args'])
-        children.start('controller', 'dlc_ros.nodes.controller_node', (),
-                       spec['controller_ros_args'])
-        up = spec['startup_timeout']
-        wait_until(lambda: monitor.pub.get_subscription_count() >= 2, up,
-                   'the controller and the recorder to subscribe the trajectory', children)
-        for topic in CONTROLLER_TOPICS:
+        for topic in spec['topics']:
             wait_until(lambda t=topic: monitor.subscribed_by(t, 'recorder'), up,
                        f'the recorder to subscribe {topic}', children)
+        children.start('controller', 'dlc_ros.nodes.controller_node', (),
+                       spec['controller_ros_args'])
+        wait_until(lambda: monitor.pub.get_subscription_count() >= 2, up,
+                   'the controller and the recorder to subscribe the trajectory', children)
         children.start('sim', 'sim_bridge.sim_node', (), spec['sim_ros_args'])
-        wait_until(lambda: all(monitor.subscribed_by(t, 'recorder') for t in SIM_TOPICS), up,
-                   'the recorder to subscribe the simulator topics', children)
+        wait_until(lambda: all(monitor.has_real_publisher(t) for t in topics), up,
+                   'the simulator and the controller to publish every topic', children)
+        monitor.retire_placeholders()
         # the last /diagnostics stamp, a lower bound (the summary has the first recorded stamps)
         if monitor.sim_time >= spec['start']:
-            log(f'{spec["name"]}: warning: the recorder subscribed the simulator topics only '
-                f'after sim time {monitor.sim_time:.2f} s (trajectory starts at '
-                f'{spec["start"]:.2f} s)')
+            log(f'{spec["name"]}: warning: the nodes were up only after sim time '
+                f'{monitor.sim_time:.2f} s (trajectory starts at {spec["start"]:.2f} s)')
         out['startup_wall'] = time.monotonic() - t_wall
         _follow(monitor, children, spec, log)
         out['sim_time'] = monitor.sim_time
