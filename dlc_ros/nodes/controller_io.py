@@ -8,6 +8,7 @@ Creates the subscriptions, publishers and services for a
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
+import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
@@ -41,6 +42,12 @@ class ControllerIO:
         labels = node.core.learning_state_labels()
         # the labelled layout is the same every step: build it once
         self._state_msg = cv.labelled_array(labels, [0.0] * len(labels))
+        # per-step messages are built once and refilled (rclpy serialises on publish)
+        self._cmd_msg = Float64MultiArray()
+        self._desired_msg = cv.point_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
+        self._error_msg = cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
+        self._est_msgs = [cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
+                          for _ in range(num_modules)]
         self.cmd = node.create_publisher(Float64MultiArray, COMMANDS, COMMAND_QOS)
         self.desired = node.create_publisher(PointStamped, DESIRED, COMMAND_QOS)
         self.error = node.create_publisher(Vector3Stamped, TRACKING_ERROR, COMMAND_QOS)
@@ -86,7 +93,9 @@ class ControllerIO:
 
     def publish_command(self, cmd):
         """Publish a joint velocity command (len(joint_names),) in UR order."""
-        self.cmd.publish(cv.command_array(cmd))
+        msg = self._cmd_msg
+        msg.data = np.asarray(cmd, dtype=float).tolist()
+        self.cmd.publish(msg)
 
     def wait_for_command_acked(self, timeout):
         """Wait until reliable subscribers acknowledged the last command."""
@@ -95,13 +104,28 @@ class ControllerIO:
     def publish_step(self, stamp, cmd, x_d, res):
         """Publish the command and every diagnostic topic of one successful step."""
         self.publish_command(cmd)
-        self.desired.publish(cv.point_stamped(stamp, FRAME, x_d))
-        self.error.publish(cv.vector3_stamped(stamp, FRAME, res.tracking_error))
-        for pub, err in zip(self.estimated, res.estimated_errors):
-            pub.publish(cv.vector3_stamped(stamp, FRAME, err))
+        msg = self._desired_msg
+        msg.header.stamp = stamp
+        msg.point.x, msg.point.y, msg.point.z = _floats(x_d)
+        self.desired.publish(msg)
+        msg = self._error_msg
+        msg.header.stamp = stamp
+        msg.vector.x, msg.vector.y, msg.vector.z = _floats(res.tracking_error)
+        self.error.publish(msg)
+        for pub, msg, err in zip(self.estimated, self._est_msgs, res.estimated_errors):
+            msg.header.stamp = stamp
+            msg.vector.x, msg.vector.y, msg.vector.z = _floats(err)
+            pub.publish(msg)
         self._state_msg.data = res.learning_state().tolist()
         self.state.publish(self._state_msg)
 
     def publish_diagnostics(self, msg):
         """Publish a DiagnosticArray."""
         self.diag.publish(msg)
+
+
+def _floats(xyz):
+    """Return the 3 values of xyz as Python floats (tolist is the fast path for arrays)."""
+    if isinstance(xyz, np.ndarray):
+        return xyz.tolist()
+    return [float(v) for v in xyz]
