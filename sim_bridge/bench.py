@@ -15,7 +15,6 @@ prints the numbers (``python -m sim_bridge.bench``).
 """
 
 import argparse
-import contextlib
 import os
 import sys
 import threading
@@ -23,6 +22,7 @@ import time
 
 import numpy as np
 
+from dlc_ros.ros.domain import ros_domain
 from sim_bridge.sim_core import UR5eSim
 
 
@@ -56,22 +56,6 @@ def servo_lag(amplitudes=(0.2, np.pi), periods=100):
     return out
 
 
-@contextlib.contextmanager
-def _ros_domain():
-    """Use the caller's ROS domain, or reserve a free one (localhost only)."""
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    if 'ROS_DOMAIN_ID' in os.environ:
-        yield int(os.environ['ROS_DOMAIN_ID'])
-        return
-    from domain_coordinator import domain_id
-    with domain_id() as did:
-        os.environ['ROS_DOMAIN_ID'] = str(did)
-        try:
-            yield did
-        finally:
-            del os.environ['ROS_DOMAIN_ID']
-
-
 def node_rtf(seconds=5.0, publish_rate=500.0, warmup=1.0, startup_timeout=30.0):
     """Return the lockstep node's real-time factor with a trivial responder."""
     import subprocess
@@ -83,7 +67,7 @@ def node_rtf(seconds=5.0, publish_rate=500.0, warmup=1.0, startup_timeout=30.0):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
-    with _ros_domain() as did:
+    with ros_domain() as did:
         proc = subprocess.Popen(
             [sys.executable, '-m', 'sim_bridge.sim_node',
              '--ros-args', '-p', 'mode:=lockstep', '-p', f'publish_rate:={float(publish_rate)}'],

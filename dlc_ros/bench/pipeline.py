@@ -19,7 +19,6 @@ probe node in this process subscribes ``/joint_states`` and
 Figures only; the ROS domain is the caller's ROS_DOMAIN_ID or a free one.
 """
 
-import contextlib
 import os
 import subprocess
 import sys
@@ -32,6 +31,7 @@ import numpy as np
 from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.pretrained import pretrained_weights
 from dlc_ros.core.config import ControllerConfig
+from dlc_ros.ros.domain import ros_domain
 from dlc_ros.trajectory import shapes
 
 
@@ -46,21 +46,6 @@ def available():
     except Exception as exc:  # noqa: B902 - any import failure means: not available
         return f'{type(exc).__name__}: {exc}'
     return ''
-
-
-@contextlib.contextmanager
-def _domain():
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    if 'ROS_DOMAIN_ID' in os.environ:
-        yield int(os.environ['ROS_DOMAIN_ID'])
-        return
-    from domain_coordinator import domain_id
-    with domain_id() as did:
-        os.environ['ROS_DOMAIN_ID'] = str(did)
-        try:
-            yield did
-        finally:
-            del os.environ['ROS_DOMAIN_ID']
 
 
 def _start(module, *args, ros=()):
@@ -101,7 +86,7 @@ def _session(mode, record, seconds, warmup, weights, rate, startup_timeout=60.0)
     home = [float(v) for v in shapes.PAPER_HOME_POSITION]
     procs = []
     tmp = tempfile.mkdtemp(prefix='dlc_bench_')
-    with _domain() as did:
+    with ros_domain() as did:
         ctx = Context()
         rclpy.init(context=ctx, domain_id=did)
         stop = threading.Event()

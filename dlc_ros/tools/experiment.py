@@ -24,6 +24,7 @@ import time
 
 from dlc_ros.cli import parse
 from dlc_ros.core.weights_io import read_weights, WeightsFileError
+from dlc_ros.ros.domain import ros_domain
 from dlc_ros.tools import experiment_summary as summ
 from dlc_ros.tools.children import ChildError, REPO_ROOT
 from dlc_ros.trajectory import compose, shapes
@@ -159,7 +160,7 @@ def main(argv=None):
         weights = ensure_weights(args, log)
         num_modules = len(read_weights(weights)[0]['hidden_sizes']) - 1
         plan = make_plan(args.period, args.laps)
-        with summ.ros_domain():
+        with ros_domain():
             for variant in variants:
                 rows.append(run_variant(args, variant, weights, plan, num_modules, log))
     except (ChildError, WeightsFileError, OSError, ValueError) as exc:

@@ -7,28 +7,11 @@ error RMS of every module Δx̂_l = x - x̂_l (eq1) over the approach (trajector
 start to the first lap), the first and the last lap, and the timing.
 """
 
-import contextlib
 import json
 import os
 
 from dlc_ros.report import metrics
 from dlc_ros.report.loader import load_run
-
-
-@contextlib.contextmanager
-def ros_domain():
-    """Use ROS_DOMAIN_ID if set, else reserve a free one (localhost discovery)."""
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    if 'ROS_DOMAIN_ID' in os.environ:
-        yield int(os.environ['ROS_DOMAIN_ID'])
-        return
-    from domain_coordinator import domain_id
-    with domain_id() as did:
-        os.environ['ROS_DOMAIN_ID'] = str(did)
-        try:
-            yield did
-        finally:
-            del os.environ['ROS_DOMAIN_ID']
 
 
 def approach_metrics(mcap, start, lap_start, bound):
