@@ -33,8 +33,8 @@ from dlc_ros.core.error_functions import (kp_ramp, region_terms_of_floats, sign,
                                           tracking_potential)
 from dlc_ros.core.network import ColumnNetworks
 from dlc_ros.core.observers import observer_step
-from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv,
-                                 scale_to_velocity_limit)
+from dlc_ros.core.safety import (condition_number, damped_pinv, input_problem,
+                                 scale_to_velocity_limit, step_inputs)
 from dlc_ros.core.update_laws import euler_step
 from dlc_ros.core.weights_io import load_weights, save_weights
 
@@ -183,17 +183,14 @@ class DeepJacobianController:
         c, net = self.config, self.network
         m, p = self.num_joints, self.task_dim
         try:
-            q, qdot = _vector(q, m), _vector(qdot, m)
-            x, x_d, xdot_d = _vector(x, p), _vector(x_d, p), _vector(xdot_d, p)
-            dt, t = float(dt), float(t)
+            q, qdot, x, x_d, xdot_d, dt, t = step_inputs(m, p, q, qdot, x, x_d, xdot_d, dt, t)
         except (TypeError, ValueError) as exc:
             return self._error(f'bad input shape or type: {exc}')
         if self.fault:
             return self._error(f'latched fault: {self.fault}')
-        if not all_finite(q, qdot, x, x_d, xdot_d) or not math.isfinite(t):
-            return self._error('non-finite input (q, qdot, x, x_d, xdot_d or t)')
-        if not (math.isfinite(dt) and dt > 0.0):
-            return self._error(f'dt = {dt} s must be finite and > 0')
+        problem = input_problem(q, qdot, x, x_d, xdot_d, dt, t)
+        if problem:
+            return self._error(problem)
         norm_list = _norms(net.arrays())
         norms = np.array(norm_list)
         bad = _over_limit(norm_list, c.weight_norm_limit, net._names)
@@ -277,13 +274,6 @@ class DeepJacobianController:
         n = net.num_layers
         net.W, net.Wo = new[:n], new[n:]
         return ''
-
-
-def _vector(v, n):
-    """Return v as a float (n,) array (no copy when it already is one)."""
-    if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64:
-        return v
-    return np.asarray(v, dtype=float).reshape(n)
 
 
 def _norms(arrays):

@@ -68,3 +68,31 @@ def scale_to_velocity_limit(qdot, limit):
     if ratio > 1.0:
         return qdot / ratio, True
     return qdot, False
+
+
+def as_vector(v, n):
+    """Return v as a float (n,) array (no copy when it already is one)."""
+    if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64:
+        return v
+    return np.asarray(v, dtype=float).reshape(n)
+
+
+def step_inputs(m, p, q, qdot, x, x_d, xdot_d, dt, t):
+    """
+    Convert one step's inputs: q, qdot (m,); x, x_d, xdot_d (p,); dt, t floats.
+
+    Raises TypeError or ValueError (wrong shape or type); finiteness is
+    checked separately by :func:`input_problem`, after the caller's latched
+    fault check.
+    """
+    return (as_vector(q, m), as_vector(qdot, m), as_vector(x, p), as_vector(x_d, p),
+            as_vector(xdot_d, p), float(dt), float(t))
+
+
+def input_problem(q, qdot, x, x_d, xdot_d, dt, t):
+    """Return why converted step inputs are unusable ('' when they are fine)."""
+    if not all_finite(q, qdot, x, x_d, xdot_d) or not math.isfinite(t):
+        return 'non-finite input (q, qdot, x, x_d, xdot_d or t)'
+    if not (math.isfinite(dt) and dt > 0.0):
+        return f'dt = {dt} s must be finite and > 0'
+    return ''

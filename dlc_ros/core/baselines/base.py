@@ -29,8 +29,8 @@ import numpy as np
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import ERROR, OK, StepResult, WARN
 from dlc_ros.core.error_functions import kp_ramp, tracking_potential
-from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv,
-                                 scale_to_velocity_limit)
+from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv, input_problem,
+                                 scale_to_velocity_limit, step_inputs)
 
 
 class BaselineController:
@@ -113,17 +113,14 @@ class BaselineController:
         c = self.config
         m, p = self.num_joints, self.task_dim
         try:
-            q, qdot = (np.asarray(v, dtype=float).reshape(m) for v in (q, qdot))
-            x, x_d, xdot_d = (np.asarray(v, dtype=float).reshape(p) for v in (x, x_d, xdot_d))
-            dt, t = float(dt), float(t)
+            q, qdot, x, x_d, xdot_d, dt, t = step_inputs(m, p, q, qdot, x, x_d, xdot_d, dt, t)
         except (TypeError, ValueError) as exc:
             return self._error(f'bad input shape or type: {exc}')
         if self.fault:
             return self._error(f'latched fault: {self.fault}')
-        if not all_finite(q, qdot, x, x_d, xdot_d) or not math.isfinite(t):
-            return self._error('non-finite input (q, qdot, x, x_d, xdot_d or t)')
-        if not (math.isfinite(dt) and dt > 0.0):
-            return self._error(f'dt = {dt} s must be finite and > 0')
+        problem = input_problem(q, qdot, x, x_d, xdot_d, dt, t)
+        if problem:
+            return self._error(problem)
 
         J = self._estimate(q, qdot, x, dt)
         if not all_finite(J):
