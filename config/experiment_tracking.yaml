@@ -59,6 +59,7 @@ dlc_controller:
     sync_pose: true
     dt_min: 0.000001
     dt_max: 0.1
+    repeat_answer_gap: 0.05
     weights_file: ''
     autosave_path: ''
     autosave_period: 60.0

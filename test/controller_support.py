@@ -92,12 +92,13 @@ class FakeRobot:
         return msg
 
     def send(self, dt=0.002, qdot=None, names=JOINT_NAMES, x=None, q=None, pose_first=True,
-             stamp=None, timeout=10.0):
+             stamp=None, timeout=10.0, expect_reply=True):
         """
         Publish one pose + joint state pair and return the command that answers it.
 
         Advances the stamp by ``dt`` (or uses ``stamp``) and integrates the
-        last command into the kinematic arm unless ``q`` is given.
+        last command into the kinematic arm unless ``q`` is given.  With
+        ``expect_reply`` False it returns None without waiting for a command.
         """
         self.t = self.t + dt if stamp is None else stamp
         q = self.q if q is None else np.asarray(q, float)
@@ -111,6 +112,8 @@ class FakeRobot:
             args.reverse()
         for pub, msg in zip(msgs, args):
             pub.publish(msg)
+        if not expect_reply:
+            return None
         wait_for(lambda: len(self.commands) > n, timeout, 'a command answering the state')
         return np.array(self.commands.last().data)
 

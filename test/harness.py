@@ -2,7 +2,7 @@
 Helpers for tests that talk to real nodes over real topics.
 
 * :class:`RosHarness` owns a private ``rclpy`` context (never the global one),
-  a multi-threaded executor spinning in a background thread, and the nodes
+  a single-threaded executor spinning in a background thread, and the nodes
   added to it; it tears them down in order.
 * :func:`wait_for` polls a condition with a deadline instead of sleeping.
 * :class:`NodeProcess` runs an executable (``python -m module``) as a child
@@ -18,7 +18,7 @@ import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 
 def wait_for(predicate, timeout=10.0, what='condition', period=0.01):
@@ -39,7 +39,10 @@ class RosHarness:
     def __init__(self, domain_id):
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
+        # Single-threaded: rclpy's MultiThreadedExecutor hands callbacks over with
+        # delays of up to ~100 ms here, which stalls a lockstep loop; the nodes'
+        # own executables spin single-threaded too.
+        self.executor = SingleThreadedExecutor(context=self.context)
         self._nodes = []
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()

@@ -1,10 +1,13 @@
 """Controller node over real topics: input gates, joint mapping, idle, watchdog."""
 
+import time
+
 from controller_support import FakeRobot, make_controller
 from diagnostic_msgs.msg import DiagnosticStatus
 from harness import wait_for
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
@@ -104,8 +107,22 @@ def test_bad_dt_gives_zero_and_warn(rig):
     node, robot = rig
     robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
     wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    # repeated stamp (dt = 0) soon after the answer (a burst): counted and reported,
+    # not answered (a lockstep simulator would advance twice); the next fresh
+    # state gets one answer
+    assert node.set_parameters([Parameter('repeat_answer_gap', value=10.0)])[0].successful
     assert np.any(robot.send() != 0.0)
-    _assert_zero(robot.send(stamp=robot.t))  # repeated stamp: dt = 0
+    robot.send(stamp=robot.t, expect_reply=False)
+    wait_for(lambda: node.board.counter('rejected_dt') == 1, 5, 'repeated state counted')
+    n = len(robot.commands)
+    assert np.any(robot.send() != 0.0)
+    assert len(robot.commands) == n + 1
+    # a re-send after a gap (the simulator got no answer): the same command again
+    assert node.set_parameters([Parameter('repeat_answer_gap', value=0.001)])[0].successful
+    last = np.array(robot.commands.last().data)
+    time.sleep(0.01)  # the gap the re-sending simulator leaves (stimulus, not a wait)
+    np.testing.assert_array_equal(robot.send(stamp=robot.t), last)
+    assert node.board.counter('reanswered_states') == 1
     _assert_zero(robot.send(stamp=robot.t - 0.01))  # backwards
     assert node.board.counter('rejected_dt') == 2
     _assert_zero(robot.send(dt=1.0))  # gap > dt_max

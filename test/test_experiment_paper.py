@@ -6,10 +6,14 @@ pipeline (sim, controller, recorder as child processes, report) for both
 variants with learning (3 laps of T = 20 s, as the default run) and with the
 same pre-trained weights frozen (1 lap: frozen laps repeat exactly).
 
-Honest note on the region variant: with learning it stays within 2b on the
-last lap, but its frozen baseline is already close (a few mm), so the
-learning gain is ~2x there; the 3x criterion of issue 7 is asserted for
-tracking control, region is asserted to improve and its ratio is printed.
+Honest note on the region variant: region control (eq16) deliberately stops
+correcting inside the bound b (the region error is zero there), so its RMS
+|dx| has a floor of about b per axis (~1.5 mm in norm), and the frozen
+network's ~3 mm cannot fall 3x. The 3x RMS criterion of issue 7 is therefore
+asserted for tracking control; for region control the test asserts what the
+region law is for: with learning >= 95 % of the last lap is within 2b on
+every axis, while the same network frozen stays outside that (measured
+2026-12-13: 100 % vs 32 %), and the RMS improves.
 """
 
 import json
@@ -67,6 +71,10 @@ def test_learning_beats_the_frozen_network(runs):
               f'{_rms(runs[(v, True)]) * 1e3:.3f} mm = {r:.2f}x')
     assert ratios['tracking'] >= 3.0
     assert ratios['region'] > 1.0  # see the module docstring: ~2x measured, not 3x
+    frozen = runs[('region', False)]['last_lap']['frac_within_2b']
+    learned = runs[('region', True)]['last_lap']['frac_within_2b']
+    print(f'region within 2b: frozen {frozen:.1%}, learning {learned:.1%}')
+    assert learned >= 0.95 > frozen
 
 
 @pytest.mark.parametrize('variant', ['tracking', 'region'])

@@ -146,9 +146,10 @@ def test_burst_of_ten_times_the_rate_is_survived(make_loop):
     """
     Every joint state and pose arrives 10 times (same stamp) for a while.
 
-    Realtime simulator: repeats are refused (dt below dt_min, WARN, zero
-    command); the one fresh copy per period is stepped, so the arm keeps
-    following the trajectory, and all is normal after the burst.
+    Realtime simulator: repeats are refused (dt = 0 below dt_min, WARN, not
+    answered: the last command stands); the one fresh copy per period is
+    stepped, so the arm keeps following the trajectory, and all is normal
+    after the burst.
     """
     loop = make_loop(relay=True, sim=dict(mode='realtime'))
     loop.send_move(duration=3.0)

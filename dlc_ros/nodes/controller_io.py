@@ -6,6 +6,8 @@ Creates the subscriptions, publishers and services for a
 ``StepResult`` into the output messages; it keeps no control state.
 """
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
 import numpy as np
@@ -44,6 +46,7 @@ class ControllerIO:
         self._state_msg = cv.labelled_array(labels, [0.0] * len(labels))
         # per-step messages are built once and refilled (rclpy serialises on publish)
         self._cmd_msg = Float64MultiArray()
+        self.last_command_wall = float('-inf')
         self._desired_msg = cv.point_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
         self._error_msg = cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
         self._est_msgs = [cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
@@ -96,6 +99,14 @@ class ControllerIO:
         msg = self._cmd_msg
         msg.data = np.asarray(cmd, dtype=float).tolist()
         self.cmd.publish(msg)
+        self.last_command_wall = time.monotonic()
+
+    def republish_command(self):
+        """Publish the last command again (a state the simulator re-sent)."""
+        if not self._cmd_msg.data:
+            return
+        self.cmd.publish(self._cmd_msg)
+        self.last_command_wall = time.monotonic()
 
     def wait_for_command_acked(self, timeout):
         """Wait until reliable subscribers acknowledged the last command."""

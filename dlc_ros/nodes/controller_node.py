@@ -133,6 +133,14 @@ class ControllerNode(WeightsServices, Node):
             # an event, not the status: the steps on the last valid pose set that (OK, or
             # WARN once it is older than pose_max_age), which /diagnostics must keep showing
             self.board.event('ERROR', reason, 'rejected_poses')
+            with self._lock:
+                pending, self._pending_js = self._pending_js, None
+                if pending is not None:
+                    # answer the state waiting for this pose once, on the last valid
+                    # pose (zeros + WARN once that is older than pose_max_age): a
+                    # second answer would advance a lockstep simulator twice
+                    self._control(*pending)
+                    return
             self.io.publish_command(self._zero)
             return
         with self._lock:
@@ -157,6 +165,8 @@ class ControllerNode(WeightsServices, Node):
             t = cv.stamp_to_sec(msg.header.stamp)
             first = self._last_t is None
             dt = math.inf if first else t - self._last_t
+            if not first and dt == 0.0:
+                return self._repeated_state()
             if not first and dt < self.p['dt_min']:
                 return self._fault('WARN', f'dt = {dt:.3g} s < dt_min = {self.p["dt_min"]} '
                                    '(stamp repeated or backwards)', 'rejected_dt')
@@ -265,6 +275,24 @@ class ControllerNode(WeightsServices, Node):
                                       throttle_duration_sec=1.0)
         self.board.event(status, reason, counter)
         self._zero_out(status, reason)
+
+    def _repeated_state(self):
+        """
+        Handle a joint state that repeats the last stamp (it was answered already).
+
+        A lockstep simulator re-sends a state only when no command reached it
+        for a while: then the last command (computed for this very state) is
+        sent again.  Any faster repeat (a burst, a duplicated message) gets no
+        answer: a second one would make a lockstep simulator advance twice and
+        leave every later command one period late.
+        """
+        if time.monotonic() - self.io.last_command_wall >= self.p['repeat_answer_gap']:
+            self.io.republish_command()
+            self.board.count('reanswered_states')
+            return
+        reason = 'repeated joint state stamp (dt = 0 < dt_min): ignored, last command stands'
+        self.get_logger().warning(reason, throttle_duration_sec=1.0)
+        self.board.event('WARN', reason, 'rejected_dt')
 
     def _watchdog(self):
         now = time.monotonic()

@@ -16,7 +16,7 @@ import argparse
 import sys
 
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from dlc_ros.cli import parse
@@ -82,7 +82,7 @@ def main(argv=None):
                         metadata={'dlc_ros': metadata} if metadata else None,
                         compression=args.compression, chunk_size=args.chunk_size,
                         flush_period=args.flush_period, include_hidden=args.include_hidden)
-    executor = MultiThreadedExecutor(num_threads=2)
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         recorder.start()

@@ -44,8 +44,13 @@ NODE_SPECS = (
       'wait for the pose carrying the joint state stamp before stepping (the simulator '
       'publishes the joint state first); false: step at once with the latest pose'),
     P('dt_min', 'double', 1e-6,
-      'smallest stamp difference stepped; smaller (or <= 0) -> zero command, WARN, s',
-      1e-9, 1.0),
+      'smallest stamp difference stepped; backwards or below it -> zero command, WARN '
+      '(a repeated stamp: see repeat_answer_gap), s', 1e-9, 1.0),
+    P('repeat_answer_gap', 'double', 0.05,
+      'a joint state repeating the last stamp is answered again (the last command '
+      're-sent) only when no command went out for this long: a lockstep simulator '
+      're-sends a state it got no answer for; faster repeats (bursts) are ignored, '
+      'so a lockstep simulator never advances twice for one state, s', 0.001, 10.0),
     P('dt_max', 'double', 0.1,
       'largest stamp difference stepped; a longer gap -> zero command, WARN, observers '
       'reset, s', 1e-4, 10.0),
