@@ -21,11 +21,12 @@ def test_plan_goes_home_initial_position_laps():
     from dlc_ros.trajectory import shapes
     from sim_bridge.ur5e_kinematics import HOME_Q, tool0_position
     plan = experiment.make_plan(8.0, 2)
-    assert plan.shape_start == pytest.approx(2 * experiment.MOVE)
-    assert plan.duration == pytest.approx(2 * experiment.MOVE + 16.0)
+    moves = experiment.START_MOVE + experiment.MOVE
+    assert plan.shape_start == pytest.approx(moves)
+    assert plan.duration == pytest.approx(moves + 16.0)
     assert plan.positions[0] == pytest.approx(tool0_position(HOME_Q))
-    i = int(round(experiment.MOVE * experiment.RATE))
-    assert plan.times[i] == pytest.approx(experiment.MOVE)
+    i = int(round(experiment.START_MOVE * experiment.RATE))
+    assert plan.times[i] == pytest.approx(experiment.START_MOVE)
     assert plan.positions[i] == pytest.approx(shapes.PAPER_INITIAL_POSITION)
 
 

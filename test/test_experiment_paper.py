@@ -93,4 +93,5 @@ def test_runs_were_clean(runs):
         assert row['controller_errors'] == [], (variant, learning)
         first = row['first_recorded_stamps']
         assert first['pose'] < experiment.START and first['tracking_error'] < experiment.START
-        assert row['sim_seconds'] >= experiment.START + 10.0 + 20.0 * (3 if learning else 1)
+        moves = experiment.START_MOVE + experiment.MOVE
+        assert row['sim_seconds'] >= experiment.START + moves + 20.0 * (3 if learning else 1)

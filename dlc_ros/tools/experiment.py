@@ -33,7 +33,10 @@ from sim_bridge import ur5e_kinematics as kin
 START = 4.0  # s of simulated time before the trajectory starts (recorder discovery)
 TAIL = 0.5  # s recorded after the last point
 RATE = 100.0  # Hz, trajectory points
-MOVE = 5.0  # s, home -> initial position and initial position -> c + r1
+MOVE = 5.0  # s, initial position -> c + r1
+# s, home -> initial position: 0.79 m through joint space the network was not trained on;
+# over 5 s (0.3 m/s peak) region control could leave its bound and trip the command guard
+START_MOVE = 10.0
 
 
 def config_path(variant):
@@ -46,7 +49,7 @@ def make_plan(period, laps):
     return compose.lemniscate_plan(
         period, laps, RATE, initial_position=shapes.PAPER_INITIAL_POSITION,
         approach_duration=MOVE, start_position=kin.tool0_position(kin.HOME_Q),
-        start_duration=MOVE)
+        start_duration=START_MOVE)
 
 
 def ensure_weights(args, log):
