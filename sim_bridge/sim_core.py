@@ -6,7 +6,7 @@ publish period of DESIGN.md section 2) made of ``substeps`` physics steps
 (default 2 x 1 ms, ``implicitfast`` integrator so the stiff velocity servos
 stay stable).  The joint velocity command is held over the period, clamped
 to the UR5e limit |qdot| <= pi rad/s, and tracked by the velocity servos of
-:mod:`sim_bridge.ur5e_model` (torque limited to 150 / 28 N m, gravity
+:mod:`dlc_ros.robots.ur5e_mjcf` (torque limited to 150 / 28 N m, gravity
 compensated).
 
 Servo lag (``python -m sim_bridge.bench --no-node --lag``: home
@@ -30,8 +30,8 @@ import collections
 import mujoco
 import numpy as np
 
-from sim_bridge.ur5e_kinematics import HOME_Q, JOINT_NAMES
-from sim_bridge.ur5e_model import build_mjcf, POSITION_LIMITS, VELOCITY_LIMIT
+from dlc_ros.robots.ur5e import HOME_Q, JOINT_NAMES
+from dlc_ros.robots.ur5e_mjcf import build_mjcf, POSITION_LIMITS, VELOCITY_LIMIT
 
 
 class UR5eSim:

@@ -10,7 +10,7 @@ from collections import namedtuple
 import math
 
 from sim_bridge.sim_core import check_positions
-from sim_bridge.ur5e_kinematics import HOME_Q
+from dlc_ros.robots.ur5e import HOME_Q
 
 #: name, default, description (with units), min, max, read_only, choices
 SimParam = namedtuple('SimParam', 'name default description min max read_only choices')

@@ -3,14 +3,14 @@ UR5e kinematic plant for the baseline tests (with core_support's loop).
 
 The plant is the true UR5e position kinematics of the three major joints
 with the wrists held at the home angles: J(q) (3, 3) from
-sim_bridge.ur5e_kinematics, integrated by core_support.closed_loop as
+dlc_ros.robots.ur5e, integrated by core_support.closed_loop as
 x+ = x + dt J(q) qdot at 2 ms.  Q0 of core_support (far from home) is the
 test region; HOME_Q3 is the "pre-training" region.
 """
 
 import numpy as np
 
-from sim_bridge import ur5e_kinematics as kin
+from dlc_ros.robots import ur5e as kin
 
 HOME_Q3 = kin.HOME_Q[:3].copy()
 WRISTS = kin.HOME_Q[3:].copy()

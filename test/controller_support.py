@@ -2,7 +2,7 @@
 Helpers for the controller node tests: a scripted robot on real topics.
 
 :class:`FakeRobot` publishes ``/joint_states`` and ``/tcp_pose_broadcaster/pose``
-with explicit stamps (a kinematic UR5e from ``sim_bridge.ur5e_kinematics``),
+with explicit stamps (a kinematic UR5e from ``dlc_ros.robots.ur5e``),
 sends trajectories, and collects what the controller publishes.  Every
 ``send`` waits for the command that answers it, so tests advance in lockstep
 without sleeping.
@@ -23,7 +23,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from dlc_ros.nodes.controller_node import ControllerNode
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
-from sim_bridge.ur5e_kinematics import HOME_Q, JOINT_NAMES, tool0_position
+from dlc_ros.robots.ur5e import HOME_Q, JOINT_NAMES, tool0_position
 
 # Watchdog far away unless a test wants it, so every command answers a sent state.
 FAST = dict(publish_diagnostics_rate=20.0, joint_state_timeout=30.0, pose_timeout=30.0)
@@ -144,14 +144,14 @@ def pretrain_near_home(path, samples=600, epochs=200, seed=0):
     Pre-train the paper's network near home on exact UR5e kinematics; write ``path``.
 
     Dataset: q = home +- 0.15 rad on the 3 major axes (wrists at home), random
-    qdot, xdot = J(q) qdot from ``ur5e_kinematics`` (Section 4's pre-training,
+    qdot, xdot = J(q) qdot from ``dlc_ros.robots.ur5e`` (Section 4's pre-training,
     with a known plant standing in for collected data).  Returns the final loss.
     """
     from dlc_ros.core.config import ControllerConfig
     from dlc_ros.core.controller import DeepJacobianController
     from dlc_ros.core.dataset import make_dataset
     from dlc_ros.core.pretrain import pretrain
-    from sim_bridge.ur5e_kinematics import position_jacobian
+    from dlc_ros.robots.ur5e import position_jacobian
 
     rng = np.random.default_rng(seed)
     qs = HOME_Q[:3] + rng.uniform(-0.15, 0.15, (samples, 3))

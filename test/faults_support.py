@@ -33,7 +33,7 @@ from dlc_ros.nodes.controller_node import ControllerNode
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros.qos import SENSOR_QOS, TRAJECTORY_PUB_QOS
 from sim_bridge.sim_node import SimNode
-from sim_bridge.ur5e_kinematics import HOME_Q, tool0_position
+from dlc_ros.robots.ur5e import HOME_Q, tool0_position
 
 COMMANDS = '/forward_velocity_controller/commands'
 FAULTY_JS, FAULTY_POSE = '/faulty/joint_states', '/faulty/pose'

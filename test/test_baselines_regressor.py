@@ -5,7 +5,7 @@ import pytest
 
 from dlc_ros.core.baselines.ur5e_regressor import (
     PARAMETER_NAMES, true_parameters, UR5eRegressor)
-from sim_bridge import ur5e_kinematics as kin
+from dlc_ros.robots import ur5e as kin
 
 
 @pytest.mark.parametrize('num_joints', [3, 6])

@@ -11,7 +11,7 @@ from std_msgs.msg import Float64MultiArray
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.nodes.controller_node import ControllerNode
 from dlc_ros.ros import conversions as cv
-from sim_bridge.ur5e_kinematics import position_jacobian, tool0_position
+from dlc_ros.robots.ur5e import position_jacobian, tool0_position
 
 pytestmark = pytest.mark.ros
 

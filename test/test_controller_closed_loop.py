@@ -9,7 +9,7 @@ from rclpy.parameter import Parameter
 
 from dlc_ros.nodes.trajectory_node import TrajectoryNode
 from sim_bridge.sim_node import SimNode
-from sim_bridge.ur5e_kinematics import HOME_Q, tool0_position
+from dlc_ros.robots.ur5e import HOME_Q, tool0_position
 
 pytestmark = pytest.mark.ros
 

@@ -11,7 +11,7 @@ from rclpy.parameter import Parameter
 
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
-from sim_bridge.ur5e_kinematics import JOINT_NAMES, tool0_position
+from dlc_ros.robots.ur5e import JOINT_NAMES, tool0_position
 
 pytestmark = pytest.mark.ros
 

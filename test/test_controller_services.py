@@ -10,7 +10,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from std_srvs.srv import SetBool, Trigger
 
-from sim_bridge.ur5e_kinematics import tool0_position
+from dlc_ros.robots.ur5e import tool0_position
 
 pytestmark = pytest.mark.ros
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from dlc_ros.ros import conversions as cv
-from sim_bridge.ur5e_kinematics import tool0_position
+from dlc_ros.robots.ur5e import tool0_position
 
 pytestmark = pytest.mark.ros
 

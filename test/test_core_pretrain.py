@@ -8,7 +8,7 @@ from dlc_ros.core.dataset import (DatasetFileError, dataset_from_time_series, lo
                                   make_dataset, save_dataset)
 from dlc_ros.core.network import ColumnNetworks
 from dlc_ros.core.pretrain import fit_module_heads, loss, loss_and_gradients, pretrain
-from sim_bridge import ur5e_kinematics as ur5e
+from dlc_ros.robots import ur5e
 
 
 def _teacher_dataset(S=300, seed=0):

@@ -18,7 +18,7 @@ from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.core.dataset import make_dataset
 from dlc_ros.core.pretrain import pretrain
-from sim_bridge import ur5e_kinematics as ur5e
+from dlc_ros.robots import ur5e
 
 pytestmark = pytest.mark.slow
 HOME = ur5e.HOME_Q[:3]

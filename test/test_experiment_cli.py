@@ -19,7 +19,7 @@ def test_help_exits_zero(capsys):
 
 def test_plan_goes_home_initial_position_laps():
     from dlc_ros.trajectory import shapes
-    from sim_bridge.ur5e_kinematics import HOME_Q, tool0_position
+    from dlc_ros.robots.ur5e import HOME_Q, tool0_position
     plan = experiment.make_plan(8.0, 2)
     moves = experiment.START_MOVE + experiment.MOVE
     assert plan.shape_start == pytest.approx(moves)

@@ -15,7 +15,7 @@ from harness import wait_for
 import numpy as np
 import pytest
 
-from sim_bridge.ur5e_kinematics import JOINT_NAMES
+from dlc_ros.robots.ur5e import JOINT_NAMES
 
 pytestmark = pytest.mark.ros
 pytest_plugins = ('faults_support',)  # fixtures make_loop, home_weights

@@ -20,7 +20,7 @@ from std_srvs.srv import Trigger
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.recording.reader import read_recording
-from sim_bridge.ur5e_kinematics import HOME_Q
+from dlc_ros.robots.ur5e import HOME_Q
 
 pytestmark = pytest.mark.ros
 pytest_plugins = ('faults_support',)  # fixtures make_loop, home_weights

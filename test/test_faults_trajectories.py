@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from sim_bridge.ur5e_kinematics import HOME_Q, tool0_position
+from dlc_ros.robots.ur5e import HOME_Q, tool0_position
 
 pytestmark = pytest.mark.ros
 pytest_plugins = ('faults_support',)  # fixtures make_loop, home_weights

@@ -8,7 +8,7 @@ from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.core.dataset import load_dataset
 from dlc_ros.core.weights_io import read_weights, WeightsFileError
 from dlc_ros.tools import collect, pretrain_cli
-from sim_bridge.ur5e_kinematics import HOME_Q, position_jacobian
+from dlc_ros.robots.ur5e import HOME_Q, position_jacobian
 
 
 def test_help_exits_zero(capsys):
@@ -39,7 +39,7 @@ def test_collection_is_reproducible():
 
 
 def test_lemniscate_configurations_reach_the_path():
-    from sim_bridge.ur5e_kinematics import tool0_position
+    from dlc_ros.robots.ur5e import tool0_position
     from dlc_ros.trajectory import shapes
     qs = collect.lemniscate_configurations(count=8)
     x, _ = shapes.lemniscate(np.linspace(0.0, shapes.PAPER_PERIOD, 8, endpoint=False))

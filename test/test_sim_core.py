@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sim_bridge.sim_core import UR5eSim
-from sim_bridge.ur5e_kinematics import HOME_Q, position_jacobian, tool0_position
+from dlc_ros.robots.ur5e import HOME_Q, position_jacobian, tool0_position
 
 
 def test_jacobian_matches_finite_differences():

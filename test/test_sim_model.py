@@ -4,8 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim_bridge import ur5e_model
-from sim_bridge.ur5e_kinematics import HOME_Q, JOINT_NAMES, tool0_pose
+from dlc_ros.robots import ur5e_mjcf as ur5e_model
+from dlc_ros.robots.ur5e import HOME_Q, JOINT_NAMES, tool0_pose
 
 
 @pytest.fixture(scope='module')
@@ -54,7 +54,7 @@ def test_centre_of_mass_matches_table():
     q = np.array([0.3, -1.0, 1.2, -0.5, 0.7, 0.2])
     data.qpos[:] = q
     mujoco.mj_kinematics(model, data)
-    from sim_bridge.ur5e_kinematics import link_frames
+    from dlc_ros.robots.ur5e import link_frames
     frames = link_frames(q)
     for i in range(6):
         expected = frames[i + 1] @ np.r_[ur5e_model.COMS[i], 1.0]

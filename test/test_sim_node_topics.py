@@ -13,7 +13,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from sim_bridge.sim_node import SimNode
-from sim_bridge.ur5e_kinematics import HOME_Q, JOINT_NAMES, tool0_position
+from dlc_ros.robots.ur5e import HOME_Q, JOINT_NAMES, tool0_position
 
 TOPICS = {
     '/joint_states': JointState,

@@ -16,7 +16,7 @@ import numpy as np
 
 from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.roster import build, NAMES
-from sim_bridge import ur5e_kinematics as kin
+from dlc_ros.robots import ur5e as kin
 
 
 def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print):

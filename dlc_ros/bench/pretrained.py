@@ -3,7 +3,7 @@ Pre-trained starting points of the learning controllers (cached, seeded).
 
 Section 4 of Matsuno & Cheah: the network is pre-trained offline on
 (q, qdot, xdot) samples collected only in a region around home.  Here the
-samples come from the UR5e's DH kinematics (sim_bridge.ur5e_kinematics,
+samples come from the UR5e's DH kinematics (dlc_ros.robots.ur5e,
 identical to the MJCF to 1e-6 m) in a box of +-``spread`` rad around the
 home angles of the three major joints, wrists at home.  The deep weights
 are fitted with :func:`dlc_ros.core.pretrain.pretrain` and cached as a
@@ -21,7 +21,7 @@ import numpy as np
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.core.dataset import make_dataset
 from dlc_ros.core.pretrain import pretrain
-from sim_bridge import ur5e_kinematics as kin
+from dlc_ros.robots import ur5e as kin
 
 #: Settings of the benchmark's pre-training (all enter the cache key).
 DEFAULTS = dict(samples=2000, spread=0.2, qdot_std=0.3, seed=0, epochs=300,

@@ -25,7 +25,7 @@ from dlc_ros.core.baselines import make_baseline
 from dlc_ros.core.baselines.ur5e_regressor import true_parameters
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
-from sim_bridge import ur5e_kinematics as kin
+from dlc_ros.robots import ur5e as kin
 
 #: Table order.
 NAMES = ('deep_region', 'deep_tracking', 'A0_known_jacobian', 'A1_frozen_network',

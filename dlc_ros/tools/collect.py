@@ -22,7 +22,7 @@ import numpy as np
 
 from dlc_ros.core.dataset import dataset_from_time_series, make_dataset
 from dlc_ros.trajectory import compose, shapes
-from sim_bridge import ur5e_kinematics as kin
+from dlc_ros.robots import ur5e as kin
 from sim_bridge.sim_core import UR5eSim
 
 MAJOR = 3  # shoulder_pan, shoulder_lift, elbow

@@ -28,7 +28,7 @@ from dlc_ros.ros.domain import ros_domain
 from dlc_ros.tools import experiment_summary as summ
 from dlc_ros.tools.children import ChildError, REPO_ROOT
 from dlc_ros.trajectory import compose, shapes
-from sim_bridge import ur5e_kinematics as kin
+from dlc_ros.robots import ur5e as kin
 
 START = 4.0  # s of simulated time before the trajectory starts (recorder discovery)
 TAIL = 0.5  # s recorded after the last point

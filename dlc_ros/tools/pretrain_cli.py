@@ -34,7 +34,7 @@ from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.core.dataset import save_dataset
 from dlc_ros.core.pretrain import pretrain
 from dlc_ros.tools import collect
-from sim_bridge.ur5e_kinematics import HOME_Q
+from dlc_ros.robots.ur5e import HOME_Q
 
 HEAD_RIDGE = 1e-3
 LEARNING_RATE = 3e-3

@@ -21,7 +21,7 @@ structure.  d1 has no effect on the velocity and is not a parameter.
 
 import numpy as np
 
-from sim_bridge.ur5e_kinematics import A, ALPHA, D, HOME_Q, link_frames
+from dlc_ros.robots.ur5e import A, ALPHA, D, HOME_Q, link_frames
 
 #: Parameter names, in the order of theta.
 PARAMETER_NAMES = ('a2', 'a3', 'd4', 'd5', 'd6')

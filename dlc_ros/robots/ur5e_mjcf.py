@@ -7,7 +7,7 @@ Frames.  The MuJoCo world frame is the DH ``base`` frame.  Each link body i
 standard DH transform ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` (position ``(a_i, 0,
 d_i)``, rotation ``Rx(alpha_i)``).  So body i+1 is exactly DH frame i, and the
 ``tool0`` site (in body 6 at ``(a_6, 0, d_6)``) is exactly the DH flange frame
-of :func:`sim_bridge.ur5e_kinematics.tool0_pose`.
+of :func:`dlc_ros.robots.ur5e.tool0_pose`.
 
 Inertia.  Masses, centres of mass and inertia tensors of ur_description's
 ``config/ur5e/physical_parameters.yaml`` (Universal_Robots_ROS2_Description).
@@ -31,7 +31,7 @@ only (contype/conaffinity 0, no mass).
 
 import numpy as np
 
-from sim_bridge.ur5e_kinematics import A, ALPHA, D, JOINT_NAMES
+from dlc_ros.robots.ur5e import A, ALPHA, D, JOINT_NAMES
 
 #: Link masses (kg): base, shoulder, upper_arm, forearm, wrist_1..3.
 MASSES = (4.0, 3.761, 8.058, 2.846, 1.37, 1.3, 0.365)
