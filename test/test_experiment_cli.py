@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from dlc_ros.tools import experiment
+from dlc_ros.tools import experiment, experiment_config
 from dlc_ros.tools.children import Children, ChildError
 from dlc_ros.tools.experiment_summary import table
 
@@ -42,7 +42,10 @@ def test_session_spec_carries_the_lap_timing(tmp_path):
     assert '/dlc_controller/estimated_error/l2' in spec['recorder_args']
     assert 'learning_enabled:=false' in spec['controller_ros_args']
     assert 'use_sim_time:=true' in spec['controller_ros_args']
-    assert spec['controller_ros_args'][1].endswith('config/experiment_region.yaml')
+    files = [spec['controller_ros_args'][i + 1]
+             for i, a in enumerate(spec['controller_ros_args']) if a == '--params-file']
+    assert files[:2] == experiment_config.params_files('region')
+    assert files[1].endswith('config/experiment_region.yaml')
     assert spec['end'] == pytest.approx(experiment.START + plan.duration + experiment.TAIL)
 
 
@@ -67,13 +70,10 @@ def test_a_dying_child_is_named_with_its_log(tmp_path):
 
 
 def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
-    import yaml
-    from dlc_ros.tools.children import REPO_ROOT
+    from dlc_ros.resources import config_file, read_params
     for variant in ('region', 'tracking'):
-        with open(f'{REPO_ROOT}/config/{variant}.yaml') as f:
-            paper = yaml.safe_load(f)['dlc_controller']['ros__parameters']
-        with open(experiment.config_path(variant)) as f:
-            ours = yaml.safe_load(f)['dlc_controller']['ros__parameters']
+        paper = read_params(config_file(f'{variant}.yaml'))
+        ours = experiment_config.params(variant)
         diff = {k for k in paper if paper[k] != ours[k]}
         assert set(ours) == set(paper)
         assert diff == {f'{g}_{n}' for g in ('alpha', 'beta')

@@ -14,8 +14,7 @@ import subprocess
 import sys
 import time
 
-#: the folder holding the dlc_ros and sim_bridge packages
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from dlc_ros.resources import IMPORT_ROOT
 
 
 class ChildError(RuntimeError):
@@ -23,11 +22,11 @@ class ChildError(RuntimeError):
 
 
 def child_env():
-    """Return the environment of the children (this one, repo on PYTHONPATH, unbuffered)."""
+    """Return the children's environment (this one, these packages importable, unbuffered)."""
     env = dict(os.environ)
     path = env.get('PYTHONPATH', '')
-    if REPO_ROOT not in path.split(os.pathsep):
-        env['PYTHONPATH'] = REPO_ROOT + (os.pathsep + path if path else '')
+    if IMPORT_ROOT not in path.split(os.pathsep):
+        env['PYTHONPATH'] = IMPORT_ROOT + (os.pathsep + path if path else '')
     env['PYTHONUNBUFFERED'] = '1'
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     return env
@@ -59,7 +58,7 @@ class Child:
             log.write('$ ' + ' '.join(self.cmd) + '\n')
             log.flush()
             self.proc = subprocess.Popen(self.cmd, stdout=log, stderr=subprocess.STDOUT,
-                                         stdin=subprocess.DEVNULL, env=env, cwd=REPO_ROOT)
+                                         stdin=subprocess.DEVNULL, env=env)
 
     @property
     def returncode(self):

@@ -8,7 +8,8 @@ Run the paper's experiment in simulation (executable ``experiment``).
 
 Section 4 of Matsuno and Cheah, end to end over ROS 2: pre-train near home
 (``pretrain``, cached as DIR/pretrained.npz), then per variant start the
-simulator, the controller (config/experiment_<variant>.yaml, loading the
+simulator, the controller (config/<variant>.yaml with
+config/experiment_<variant>.yaml on top, from share/dlc_ros; loading the
 weights) and the recorder as separate processes, publish the desired
 trajectory home -> initial position -> lemniscate laps, record every contract
 topic to DIR/<variant>/run.mcap, stop, and write the report
@@ -26,7 +27,9 @@ from dlc_ros.cli import parse
 from dlc_ros.core.weights_io import read_weights, WeightsFileError
 from dlc_ros.ros.domain import ros_domain
 from dlc_ros.tools import experiment_summary as summ
-from dlc_ros.tools.children import ChildError, REPO_ROOT
+from dlc_ros.resources import config_file, ResourceError
+from dlc_ros.tools import experiment_config
+from dlc_ros.tools.children import ChildError
 from dlc_ros.trajectory import compose, shapes
 from dlc_ros.robots import ur5e as kin
 
@@ -39,9 +42,9 @@ MOVE = 5.0  # s, initial position -> c + r1
 START_MOVE = 10.0
 
 
-def config_path(variant):
-    """Return the experiment's controller params file of ``variant``."""
-    return os.path.join(REPO_ROOT, 'config', f'experiment_{variant}.yaml')
+def config_paths(variant):
+    """Return the experiment's controller params files of ``variant`` (later wins)."""
+    return experiment_config.params_files(variant)
 
 
 def make_plan(period, laps):
@@ -89,7 +92,7 @@ def session_spec(args, variant, weights, plan, num_modules):
                 laps=str(args.laps), variant=variant, bound='0.001',
                 trajectory_start=f'{START:.9f}', learning=str(not args.no_learning).lower(),
                 mode=args.mode, weights=weights)
-    ctrl = ['--params-file', config_path(variant)]
+    ctrl = [arg for path in config_paths(variant) for arg in ('--params-file', path)]
     if args.config:
         ctrl += ['--params-file', os.path.abspath(args.config)]
     ctrl += ['-p', 'use_sim_time:=true', '-p', f'weights_file:={weights}']
@@ -99,7 +102,7 @@ def session_spec(args, variant, weights, plan, num_modules):
         name=variant, run_dir=run_dir, log_dir=os.path.join(run_dir, 'logs'), mcap=mcap,
         plan=plan, start=START, end=START + plan.duration + TAIL, lap_start=lap_start,
         controller_ros_args=ctrl,
-        sim_ros_args=['--params-file', os.path.join(REPO_ROOT, 'config', 'sim.yaml'),
+        sim_ros_args=['--params-file', config_file('sim.yaml'),
                       '-p', f'mode:={args.mode}'],
         topics=contract_topics(num_modules),
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
@@ -166,7 +169,7 @@ def main(argv=None):
         with ros_domain():
             for variant in variants:
                 rows.append(run_variant(args, variant, weights, plan, num_modules, log))
-    except (ChildError, WeightsFileError, OSError, ValueError) as exc:
+    except (ChildError, WeightsFileError, ResourceError, OSError, ValueError) as exc:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -44,11 +44,8 @@ NODE_NAME = 'dlc_controller'
 
 def load_config(path):
     """Return the ControllerConfig of the ``dlc_controller`` section of a params YAML."""
-    import yaml
-    with open(path, encoding='utf-8') as stream:
-        doc = yaml.safe_load(stream) or {}
-    section = doc.get(NODE_NAME, doc.get('/' + NODE_NAME, {})) or {}
-    values = section.get('ros__parameters', {}) or {}
+    from dlc_ros.resources import read_params
+    values = read_params(path, NODE_NAME)
     core = {s.name for s in PARAMETER_SPECS}
     return ControllerConfig.from_dict({k: v for k, v in values.items() if k in core})
 
