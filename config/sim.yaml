@@ -12,7 +12,11 @@ sim:
     command_timeout_enabled: false  # false: hold the last command (forward_velocity_controller)
     command_timeout: 0.1            # s sim time, only when enabled
     pose_noise_std: 0.0             # m, Gaussian noise on the published tool0 position
-    pose_delay_steps: 0             # control periods of pose delay
+    pose_delay_steps: 0             # fault injection: pose this many periods old, stamped fresh
+    pose_rate: 0.0                  # Hz pose sensor rate (0: one pose per period)
+    pose_latency: 0.0               # s, pose stamped at measurement, published this much later
+    tool_offset: [0.0, 0.0, 0.0]    # m, tool tip in the tool0 frame (measured + controlled point)
+    joint_noise_std: 0.0            # rad, noise on published joint positions
     pose_drop_probability: 0.0      # pose message loss (fault tests)
     seed: 0
     publish_jacobian: true          # /sim/jacobian, evaluation only

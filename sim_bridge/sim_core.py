@@ -19,19 +19,19 @@ as on the real arm): 63 % after 22 / 36 / 12 ms on joints 1 / 2 / 3 and
 coupling torques can exceed the 28 N m wrist limit and a wrist overshoots
 pi rad/s by up to ~15 % for a few periods.
 
-The measured pose may be corrupted for robustness studies (both off by
-default, seeded): Gaussian noise of standard deviation ``pose_noise_std``
-(m) on the position and a delay of ``pose_delay_steps`` control periods on
-position and orientation.  The Jacobian and the joint state are exact.
+What is measured comes from :mod:`sim_bridge.sensor_model` (all off by
+default, seeded): tool tip offset, pose rate, latency and noise, the
+fresh-stamped pose delay of the fault tests and joint position noise.
+:meth:`UR5eSim.jacobian` is the exact Jacobian of the measured point (the
+tool tip), joint velocities and efforts are exact.
 """
-
-import collections
 
 import mujoco
 import numpy as np
 
 from dlc_ros.robots.ur5e import HOME_Q, JOINT_NAMES
 from dlc_ros.robots.ur5e_mjcf import build_mjcf, POSITION_LIMITS, VELOCITY_LIMIT
+from sim_bridge.sensor_model import SensorModel, tip_position
 
 
 class UR5eSim:
@@ -43,16 +43,19 @@ class UR5eSim:
     :param physics_timestep: requested MuJoCo time step (s); the period is
         split into ``round(control_period / physics_timestep)`` equal steps.
     :param pose_noise_std: std (m) of the Gaussian noise on the position.
-    :param pose_delay_steps: delay (control periods) of the measured pose.
+    :param pose_delay_steps: delay (control periods) of the measured pose,
+        stamped as fresh (fault injection).
     :param seed: seed of the noise generator.
     :param gravity: gravity on (compensated by the drives) when True.
+    :param sensor: further :data:`sim_bridge.sensor_model.DEFAULTS` settings
+        (pose_rate, pose_latency, tool_offset, joint_noise_std).
     """
 
     joint_names = JOINT_NAMES
 
     def __init__(self, initial_positions=HOME_Q, control_period=0.002,
                  physics_timestep=0.001, pose_noise_std=0.0,
-                 pose_delay_steps=0, seed=0, gravity=True):
+                 pose_delay_steps=0, seed=0, gravity=True, **sensor):
         if not control_period > 0.0 or not physics_timestep > 0.0:
             raise ValueError('control_period and physics_timestep must be > 0')
         self.substeps = max(1, int(round(control_period / physics_timestep)))
@@ -61,42 +64,54 @@ class UR5eSim:
             build_mjcf(timestep=control_period / self.substeps, gravity=gravity))
         self.data = mujoco.MjData(self.model)
         self._site = self.model.site('tool0').id
+        self._body = int(self.model.site_bodyid[self._site])
         self._jacp = np.zeros((3, self.model.nv))
         self._quat = np.zeros(4)
-        self._seed = int(seed)
-        self.set_pose_corruption(pose_noise_std, pose_delay_steps)
+        self.sensor = SensorModel(self.control_period, seed, pose_noise_std=pose_noise_std,
+                                  pose_delay_steps=pose_delay_steps, **sensor)
         self.initial_positions = check_positions(initial_positions)
         self.reset()
 
     # ----------------------------------------------------------------- setup
     def set_pose_corruption(self, noise_std, delay_steps):
         """Set the pose noise std (m) and delay (periods); takes effect at once."""
-        if not (np.isfinite(noise_std) and noise_std >= 0.0):
-            raise ValueError(f'pose_noise_std must be finite and >= 0, got {noise_std}')
-        if int(delay_steps) != delay_steps or delay_steps < 0:
-            raise ValueError(f'pose_delay_steps must be an integer >= 0, got {delay_steps}')
-        self.pose_noise_std = float(noise_std)
-        self.pose_delay_steps = int(delay_steps)
-        if hasattr(self, '_history'):
-            self._reset_history()
+        self.set_sensor(pose_noise_std=noise_std, pose_delay_steps=delay_steps)
 
-    def reset(self, q=None):
-        """Put the arm at rest at ``q`` (6,) (default: initial positions), t = 0."""
+    def set_sensor(self, **changes):
+        """
+        Change sensor or tool settings (sensor_model.DEFAULTS keys) from the next sample on.
+
+        A changed ``pose_delay_steps`` restarts the pose queue at the current
+        measurement; a changed ``tool_offset`` (grasping a tool) moves the
+        measured point and the Jacobian at once, samples already queued keep
+        the old point.  ValueError names a bad value (nothing changes).
+        """
+        if self.sensor.configure(**changes):
+            self.sensor.restart(self.step_count, *self._tip())
+
+    @property
+    def pose_noise_std(self):
+        """Return the std (m) of the pose noise."""
+        return self.sensor.settings['pose_noise_std']
+
+    @property
+    def pose_delay_steps(self):
+        """Return the fresh-stamped pose delay (control periods)."""
+        return self.sensor.delay_steps
+
+    def reset(self, q=None, step_count=0):
+        """Put the arm at rest at ``q`` (6,) (default: initial positions) at step_count."""
         q = self.initial_positions if q is None else check_positions(q)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = q
         self._command = np.zeros(6)
         self.data.ctrl[:] = 0.0
-        self.step_count = 0
-        self._rng = np.random.default_rng(self._seed)
+        self.step_count = int(step_count)
         # Forward so the effort at rest is the holding torque.
         mujoco.mj_forward(self.model, self.data)
-        self._reset_history()
-
-    def _reset_history(self):
-        self._history = collections.deque(maxlen=self.pose_delay_steps + 1)
-        for _ in range(self.pose_delay_steps + 1):
-            self._history.append(self._measure())
+        self.sensor.reseed()
+        self.sensor.restart(self.step_count, *self._tip())
+        self._measured_q = self.sensor.joint_positions(self.data.qpos.copy())
 
     # --------------------------------------------------------------- command
     def set_velocity_command(self, qdot):
@@ -130,7 +145,8 @@ class UR5eSim:
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_comPos(self.model, self.data)
         self.step_count += 1
-        self._history.append(self._measure())
+        self.sensor.sample(self.step_count, *self._tip())
+        self._measured_q = self.sensor.joint_positions(self.data.qpos.copy())
 
     def step_for(self, seconds):
         """Advance ``round(seconds / control_period)`` periods; return the count."""
@@ -161,30 +177,49 @@ class UR5eSim:
         return self.data.qfrc_actuator.copy()
 
     @property
+    def measured_q(self):
+        """Return the published joint positions (6,) rad (q + joint_noise_std noise)."""
+        return self._measured_q.copy()
+
+    @property
     def true_tool0_position(self):
         """Return the exact tool0 position (3,) m in ``base``."""
         return self.data.site_xpos[self._site].copy()
 
     @property
+    def true_point_position(self):
+        """Return the exact position (3,) m of the measured point (tool tip)."""
+        return self._tip()[0]
+
+    @property
+    def pose_samples(self):
+        """Return the PoseSample(s) released this period (stamps in control periods)."""
+        return list(self.sensor.released)
+
+    @property
     def tool0_position(self):
-        """Return the measured tool0 position (3,) m (noise/delay applied)."""
-        return self._history[0][0].copy()
+        """Return the latest released measured position (3,) m of the point (tool tip)."""
+        latest = self.sensor.latest
+        return None if latest is None else latest.position.copy()
 
     @property
     def tool0_quaternion(self):
-        """Return the measured tool0 orientation as a quaternion (x, y, z, w)."""
-        return self._history[0][1].copy()
+        """Return the latest released measured orientation, quaternion (x, y, z, w)."""
+        latest = self.sensor.latest
+        return None if latest is None else latest.quaternion.copy()
 
     def jacobian(self):
-        """Return the exact 3x6 position Jacobian of tool0 (mj_jacSite)."""
-        mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self._site)
+        """Return the exact 3x6 position Jacobian of the measured point (tool tip)."""
+        if np.any(self.sensor.tool_offset):
+            mujoco.mj_jac(self.model, self.data, self._jacp, None, self._tip()[0], self._body)
+        else:
+            mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self._site)
         return self._jacp.copy()
 
-    def _measure(self):
-        """Return (position (3,), quaternion xyzw (4,)) of tool0 as measured now."""
-        pos = self.data.site_xpos[self._site].copy()
-        if self.pose_noise_std > 0.0:
-            pos += self._rng.normal(0.0, self.pose_noise_std, 3)
+    def _tip(self):
+        """Return (position (3,), quaternion xyzw (4,)) of the tool tip, exact."""
+        pos = tip_position(self.data.site_xpos[self._site], self.data.site_xmat[self._site],
+                           self.sensor.tool_offset)
         mujoco.mju_mat2Quat(self._quat, self.data.site_xmat[self._site])
         w, x, y, z = self._quat
         return pos, np.array([x, y, z, w])

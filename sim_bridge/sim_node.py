@@ -1,9 +1,11 @@
 """
 MuJoCo UR5e simulator node (executable ``sim``), DESIGN.md sections 2 and 3.
 
-Publishes ``/joint_states``, ``/tcp_pose_broadcaster/pose`` (frame ``base``),
-``/clock``, ``/sim/jacobian`` (3x6, evaluation only) every control period and
-``/diagnostics`` every ``diagnostics_period``; subscribes
+Publishes ``/joint_states``, ``/clock``, ``/sim/jacobian`` (3x6, evaluation
+only) every control period, ``/tcp_pose_broadcaster/pose`` (frame ``base``)
+as the sensor model releases it (default every period, stamped like the
+joint state; see :mod:`sim_bridge.sensor_model` for pose_rate, pose_latency,
+tool_offset, noise) and ``/diagnostics`` every ``diagnostics_period``; subscribes
 ``/forward_velocity_controller/commands`` (6 joint velocities, UR order).
 All stamps are simulated time (step count x period) whatever
 ``use_sim_time`` says, so the node is its own time source.
@@ -45,9 +47,10 @@ from std_srvs.srv import Trigger
 
 from dlc_ros.cli import parse
 from dlc_ros.ros.spin import spin_until_shutdown
+from sim_bridge import sensor_model
 from sim_bridge import sim_messages as sm
 from sim_bridge.sim_core import UR5eSim
-from sim_bridge.sim_params import check
+from sim_bridge.sim_params import check, sensor_settings
 from sim_bridge.sim_ros_params import declare_all
 
 COMMAND_TOPIC = '/forward_velocity_controller/commands'
@@ -66,8 +69,8 @@ class SimNode(Node):
         self.p = declare_all(self)
         self._period_ns = int(round(1e9 / self.p['publish_rate']))
         self.sim = UR5eSim(self.p['initial_positions'], self._period_ns * 1e-9,
-                           self.p['physics_timestep'], self.p['pose_noise_std'],
-                           self.p['pose_delay_steps'], self.p['seed'])
+                           self.p['physics_timestep'], seed=self.p['seed'],
+                           **sensor_settings(self.p))
         self._drop_rng = np.random.default_rng(self.p['seed'] + 1)
         self.lockstep = self.p['mode'] == 'lockstep'
         self._group = MutuallyExclusiveCallbackGroup()
@@ -112,6 +115,10 @@ class SimNode(Node):
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
         if hasattr(self, 'sim'):
+            new = dict(self.p, **{p.name: p.value for p in params})
+            reason = sensor_model.check_settings(sensor_settings(new), self.sim.control_period)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
             self._apply_runtime(params)
         return SetParametersResult(successful=True)
 
@@ -119,9 +126,12 @@ class SimNode(Node):
         """Take parameter changes that are allowed while running into effect."""
         for param in params:
             value = param.value
-            self.p[param.name] = list(value) if param.name == 'initial_positions' else value
-        if any(p.name in ('pose_noise_std', 'pose_delay_steps') for p in params):
-            self.sim.set_pose_corruption(self.p['pose_noise_std'], self.p['pose_delay_steps'])
+            listed = param.name in ('initial_positions', 'tool_offset')
+            self.p[param.name] = [float(v) for v in value] if listed else value
+        changed = {p.name for p in params} & set(sensor_model.DEFAULTS)
+        if changed:
+            self.sim.set_sensor(**{k: v for k, v in sensor_settings(self.p).items()
+                                   if k in changed})
 
     # -------------------------------------------------------------- commands
     def _on_command(self, msg):
@@ -185,8 +195,7 @@ class SimNode(Node):
     def _on_reset(self, request, response):
         self.sim.initial_positions = np.asarray(self.p['initial_positions'], dtype=float)
         steps = self.sim.step_count
-        self.sim.reset()
-        self.sim.step_count = steps  # time never runs backwards on /clock
+        self.sim.reset(step_count=steps)  # time never runs backwards on /clock
         self._last_command_step = steps
         self._publish_state()
         response.success, response.message = True, 'reset to initial_positions at rest'
@@ -197,13 +206,16 @@ class SimNode(Node):
         sim = self.sim
         t = sm.stamp(sim.step_count * self._period_ns)
         self._pub_clock.publish(sm.fill_clock(self._msg_clock, t))
-        self._pub_js.publish(sm.fill_joint_state(self._msg_js, t, sim.q, sim.qdot, sim.effort))
+        self._pub_js.publish(sm.fill_joint_state(self._msg_js, t, sim.measured_q, sim.qdot,
+                                                 sim.effort))
         drop = self.p['pose_drop_probability']
-        if drop > 0.0 and self._drop_rng.random() < drop:
-            self._counts['pose_dropped'] += 1
-        else:
-            self._pub_pose.publish(sm.fill_pose(self._msg_pose, t, sim.tool0_position,
-                                                sim.tool0_quaternion))
+        for sample in sim.pose_samples:  # none, one or (latency just lowered) several
+            if drop > 0.0 and self._drop_rng.random() < drop:
+                self._counts['pose_dropped'] += 1
+                continue
+            self._pub_pose.publish(sm.fill_pose(
+                self._msg_pose, sm.stamp(sample.stamp_step * self._period_ns),
+                sample.position, sample.quaternion))
         if self.p['publish_jacobian']:
             self._pub_jac.publish(sm.fill_jacobian(self._msg_jac, sim.jacobian()))
         self._last_publish_wall = time.monotonic()
@@ -251,7 +263,7 @@ def main(argv=None):
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         spin_until_shutdown(executor)
-    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+    except (InvalidParameterTypeException, InvalidParameterValueException, ValueError) as exc:
         print(f'sim: invalid parameter: {exc}', file=sys.stderr)
         return 2
     finally:

@@ -9,6 +9,7 @@ range.  :func:`check` returns the reason a value is refused (or None).
 from collections import namedtuple
 import math
 
+from sim_bridge import sensor_model
 from sim_bridge.sim_core import check_positions
 from dlc_ros.robots.ur5e import HOME_Q
 
@@ -52,7 +53,23 @@ SIM_PARAMS = (
              'std of Gaussian noise on the published tool0 position (m)',
              0.0, 0.1, False, None),
     SimParam('pose_delay_steps', 0,
-             'delay of the published tool0 pose (control periods)', 0, 1000, False, None),
+             'fault injection: the published pose is this many control periods old but '
+             'stamped as fresh (an invisible delay)', 0, 1000, False, None),
+    SimParam('pose_rate', 0.0,
+             'pose sensor rate (Hz, <= publish_rate; 0 = one pose per control period): '
+             'the pose is sampled at the first period at or after each 1 / pose_rate',
+             0.0, 2000.0, False, None),
+    SimParam('pose_latency', 0.0,
+             'pose sensor latency (s, rounded to control periods): a pose is stamped with '
+             'its measurement time and published this much later',
+             0.0, 1.0, False, None),
+    SimParam('tool_offset', [0.0, 0.0, 0.0],
+             'tool tip [x, y, z] (m) in the tool0 frame: the measured pose and '
+             '/sim/jacobian are those of the tip (changeable at run time: grasping a tool)',
+             None, None, False, None),
+    SimParam('joint_noise_std', 0.0,
+             'std of Gaussian noise on the published joint positions (rad)',
+             0.0, 0.1, False, None),
     SimParam('pose_drop_probability', 0.0,
              'probability that a tool0 pose message is not published (message loss)',
              0.0, 1.0, False, None),
@@ -80,8 +97,17 @@ def check(name, value):
         except (TypeError, ValueError) as exc:
             return str(exc)
         return None
+    if name == 'tool_offset':
+        return sensor_model.check_settings(dict(sensor_model.DEFAULTS, tool_offset=list(value)),
+                                           1.0)
     if isinstance(value, float) and not math.isfinite(value):
         return f'{name} must be finite, got {value}'
     if spec.min is not None and not (spec.min <= value <= spec.max):
         return f'{name} = {value} outside [{spec.min}, {spec.max}]'
     return None
+
+
+def sensor_settings(values):
+    """Return the sensor_model settings (dict) among the parameter ``values``."""
+    return {k: (list(values[k]) if k == 'tool_offset' else values[k])
+            for k in sensor_model.DEFAULTS}
