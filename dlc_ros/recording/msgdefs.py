@@ -6,8 +6,10 @@ the MCAP schema: the type's own ``.msg`` file followed by every message type it
 depends on (recursively, each once, dependencies in sorted order), each
 preceded by a line of 80 ``=`` and ``MSG: <type as written in the .msg>``.
 The files come from the installed packages (``share/<pkg>/msg/<Name>.msg``,
-found through the ament index), so readers (Foxglove, rosbags, mcap-ros2)
-decode the file without the packages.
+found through the ament index, or else next to the imported Python message
+package: ``<prefix>/lib/pythonX.Y/site-packages/<pkg>`` -> ``<prefix>/share/<pkg>``,
+for ROS wheels in a venv whose prefix is not on ``AMENT_PREFIX_PATH``), so
+readers (Foxglove, rosbags, mcap-ros2) decode the file without the packages.
 """
 
 import importlib
@@ -49,18 +51,48 @@ def message_class(type_name):
         raise DefinitionError(f'message type {type_name} is not installed ({exc})') from exc
 
 
-def _msg_text(type_name):
-    pkg, ns, name = split_type(type_name)
+#: how far above an imported message package its prefix can be (lib/pythonX.Y/site-packages)
+_PREFIX_DEPTH = 4
+
+
+def _candidates(pkg, ns, name):
+    """Yield the places a definition file may be: ament index first, then the module's prefix."""
+    relative = os.path.join(ns, name + '.msg')
     try:
-        share = get_package_share_directory(pkg)
-    except (PackageNotFoundError, ValueError) as exc:
-        raise DefinitionError(f'package {pkg!r} of {type_name} not in the ament index') from exc
-    path = os.path.join(share, ns, name + '.msg')
+        yield os.path.join(get_package_share_directory(pkg), relative)
+    except (PackageNotFoundError, ValueError, OSError):  # OSError: no AMENT_PREFIX_PATH
+        pass
+    try:
+        module = importlib.import_module(pkg)
+    except ImportError:
+        return
+    for folder in getattr(module, '__path__', ()):
+        folder = os.path.abspath(folder)
+        for _ in range(_PREFIX_DEPTH):
+            folder = os.path.dirname(folder)
+            yield os.path.join(folder, 'share', pkg, relative)
+
+
+def definition_path(type_name):
+    """Return the ``.msg`` file of ``type_name``; DefinitionError naming where it looked."""
+    pkg, ns, name = split_type(type_name)
+    tried = []
+    for path in _candidates(pkg, ns, name):
+        if os.path.isfile(path):
+            return path
+        if path not in tried:
+            tried.append(path)
+    where = ', '.join(tried) if tried else 'nowhere: not in the ament index, not importable'
+    raise DefinitionError(f'no definition file for {type_name} (looked in {where})')
+
+
+def _msg_text(type_name):
+    path = definition_path(type_name)
     try:
         with open(path, encoding='utf-8') as stream:
             return stream.read()
     except OSError as exc:
-        raise DefinitionError(f'no definition file for {type_name}: {path}') from exc
+        raise DefinitionError(f'definition file of {type_name} unreadable: {exc}') from exc
 
 
 def field_types(text):

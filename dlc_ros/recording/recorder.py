@@ -64,7 +64,7 @@ class Recorder:
         self._subs = {}  # topic -> subscription
         self._types = {}  # topic -> type name
         self._received = {}
-        self._skipped = set()
+        self._skipped = {}  # topic -> why it is not recorded
         self._timer = None
         self._recording = False
         self._group = ReentrantCallbackGroup()
@@ -148,8 +148,12 @@ class Recorder:
             except msgdefs.DefinitionError as exc:
                 self._skip(topic, str(exc))
 
+    def skipped(self):
+        """Return {topic: reason} of the wanted topics that are not recorded."""
+        return dict(self._skipped)
+
     def _skip(self, topic, reason):
-        self._skipped.add(topic)
+        self._skipped[topic] = reason
         self._node.get_logger().warning(f'not recording {topic}: {reason}')
 
     def _subscribe(self, topic, type_name, infos):

@@ -68,6 +68,28 @@ def print_counts(output, counts, stream=sys.stdout):
               file=stream)
 
 
+def check_result(output, counts, skipped, stream=None):
+    """
+    Report topics not recorded; return the exit code (1: nothing written, topics skipped).
+
+    A file without a message is never left silently: with skipped topics it is
+    an error (their definitions or types are the likely cause), otherwise a
+    warning.
+    """
+    stream = stream or sys.stderr
+    for topic in sorted(skipped):
+        print(f'recorder: not recorded: {topic}: {skipped[topic]}', file=stream)
+    if sum(c.written for c in counts.values()):
+        return 0
+    if skipped:
+        print(f'recorder: error: {output} holds no message; {len(skipped)} topic(s) '
+              'could not be recorded (see above)', file=stream)
+        return 1
+    print(f'recorder: warning: {output} holds no message (no publisher of a wanted topic '
+          'was seen)', file=stream)
+    return 0
+
+
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros recorder``."""
     args, ros_args = parse(build_parser(), argv)
@@ -84,20 +106,23 @@ def main(argv=None):
                         flush_period=args.flush_period, include_hidden=args.include_hidden)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    code = 0
     try:
         recorder.start()
         node.get_logger().info(f'recording to {args.output}')
         spin_until_shutdown(executor)
     except (OSError, ValueError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
-        return 1
+        code = 1
     finally:
         if recorder.started:
-            print_counts(args.output, recorder.stop())
+            counts = recorder.stop()
+            print_counts(args.output, counts)
+            code = max(code, check_result(args.output, counts, recorder.skipped()))
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
 
 
 if __name__ == '__main__':
