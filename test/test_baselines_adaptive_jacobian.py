@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dlc_ros.core.baselines import AdaptiveJacobianController
-from dlc_ros.core.baselines.ur5e_regressor import true_parameters
+from dlc_ros.core.baselines.dh_regressor import true_parameters
 from dlc_ros.core.config import ControllerConfig
 
 GAIN = 1000.0

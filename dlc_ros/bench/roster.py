@@ -22,7 +22,7 @@ import numpy as np
 
 from dlc_ros.bench.pretrained import DEFAULTS, home_dataset, pretrained_weights
 from dlc_ros.core.baselines import make_baseline
-from dlc_ros.core.baselines.ur5e_regressor import true_parameters
+from dlc_ros.core.baselines.dh_regressor import true_parameters
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.robots import ur5e as kin

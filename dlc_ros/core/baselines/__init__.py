@@ -22,7 +22,7 @@ from dlc_ros.core.baselines.known_jacobian import KnownJacobianController
 from dlc_ros.core.baselines.secant_estimation import SecantJacobianController
 from dlc_ros.core.baselines.single_layer import SingleLayerController
 from dlc_ros.core.baselines.tracking_only import TrackingOnlyDeepController
-from dlc_ros.core.baselines.ur5e_regressor import true_parameters
+from dlc_ros.core.baselines.dh_regressor import true_parameters
 
 #: Names accepted by :func:`make_baseline`.
 BASELINES = ('known_jacobian', 'frozen_network', 'adaptive_jacobian', 'single_layer',

@@ -12,7 +12,7 @@ the kinematic level used by Matsuno & Cheah (eq00):
 
 with :math:`\hat J(q,\hat\theta)\dot q = Y(q,\dot q)\hat\theta` linear in the
 unknown link lengths theta (5,) = (a2, a3, d4, d5, d6)
-(:mod:`dlc_ros.core.baselines.ur5e_regressor`), Delta x = x - x_d (p,),
+(:mod:`dlc_ros.core.baselines.dh_regressor`), Delta x = x - x_d (p,),
 L > 0 the adaptation gain (n_theta,) or scalar.
 
 Sign (Lyapunov): with Delta theta = theta - theta_hat and J_hat square and
@@ -29,8 +29,8 @@ that produced the command.
 import numpy as np
 
 from dlc_ros.core.baselines.base import BaselineController
-from dlc_ros.core.baselines.ur5e_regressor import (PARAMETER_NAMES,
-                                                   regressor_from_basis, UR5eRegressor)
+from dlc_ros.core.baselines.dh_regressor import (PARAMETER_NAMES,
+                                                 regressor_from_basis, UR5eRegressor)
 
 
 class AdaptiveJacobianController(BaselineController):

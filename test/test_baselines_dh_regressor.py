@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dlc_ros.core.baselines.ur5e_regressor import (
+from dlc_ros.core.baselines.dh_regressor import (
     PARAMETER_NAMES, true_parameters, UR5eRegressor)
 from dlc_ros.robots import ur5e as kin
 
