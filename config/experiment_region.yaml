@@ -50,6 +50,7 @@ dlc_controller:
     weight_norm_limit: 10000.0
     # node plumbing
     controller_type: deep
+    robot: ur5e
     joint_names: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint,
                   wrist_1_joint, wrist_2_joint, wrist_3_joint]
     controlled_joints: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint]

@@ -1,12 +1,13 @@
-# Parameters of the MuJoCo UR5e simulator node (sim_bridge), DESIGN.md section 3.
+# Parameters of the MuJoCo arm simulator node (sim_bridge), DESIGN.md section 3.
 # Descriptions, units and ranges: sim_bridge/sim_params.py (`ros2 param describe /sim <name>`).
 sim:
   ros__parameters:
+    robot: ur5e                     # dlc_ros.robots description (read-only)
     mode: lockstep                  # realtime | lockstep (read-only)
     publish_rate: 500.0             # Hz, one control period per publish (read-only)
     physics_timestep: 0.001         # s, 2 substeps per 2 ms period (read-only)
-    # Paper's home, x ~ [0.2672, -0.5157, 0.5309] m (UR order, rad)
-    initial_positions: [1.8173, -1.4147, 1.3176, -1.5707963267948966, -1.5707963267948966, 0.0]
+    # initial_positions: not set, so the robot's home pose (UR5e: the paper's
+    # home, x ~ [0.2672, -0.5157, 0.5309] m); set one value per joint to override.
     lockstep_timeout: 0.5           # s wall: advance without a command after this long
     lockstep_wait_for_first_command: true
     command_timeout_enabled: false  # false: hold the last command (forward_velocity_controller)

@@ -1,7 +1,7 @@
 """
 Simulator benchmark: real-time factors and servo lag (not a test).
 
-* ``core``: the bare MuJoCo core (:class:`sim_bridge.sim_core.UR5eSim`)
+* ``core``: the bare MuJoCo core (:class:`sim_bridge.sim_core.ArmSim`)
   stepping with a constant command; real-time factor = simulated / wall time.
 * ``node``: the ``sim`` node in lockstep mode (child process, as deployed)
   answered by a trivial responder (this process) that sends one constant
@@ -23,12 +23,12 @@ import time
 import numpy as np
 
 from dlc_ros.ros.domain import ros_domain
-from sim_bridge.sim_core import UR5eSim
+from sim_bridge.sim_core import ArmSim
 
 
 def core_rtf(seconds=10.0, control_period=0.002):
     """Return the bare core's real-time factor and wall time per step (s)."""
-    sim = UR5eSim(control_period=control_period)
+    sim = ArmSim(control_period=control_period)
     sim.set_velocity_command(np.full(6, 0.3))
     t0 = time.perf_counter()
     n = sim.step_for(seconds)
@@ -39,10 +39,10 @@ def core_rtf(seconds=10.0, control_period=0.002):
 def servo_lag(amplitudes=(0.2, np.pi), periods=100):
     """Return {joint: {amplitude: (t63, t95) s}} of single-joint velocity steps."""
     out = {}
-    for j, name in enumerate(UR5eSim.joint_names):
+    for j, name in enumerate(ArmSim.joint_names):
         out[name] = {}
         for amp in amplitudes:
-            sim = UR5eSim()
+            sim = ArmSim()
             cmd = np.zeros(6)
             cmd[j] = amp
             sim.set_velocity_command(cmd)

@@ -68,7 +68,7 @@ def tip_position(tool0_position, tool0_matrix, offset):
 
 class SensorModel:
     """
-    The pose and joint measurements of :class:`sim_bridge.sim_core.UR5eSim`.
+    The pose and joint measurements of :class:`sim_bridge.sim_core.ArmSim`.
 
     :param period: control period (s), the joint-state period.
     :param seed: seed of the noise (pose and joints use separate streams).

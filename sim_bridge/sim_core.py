@@ -1,13 +1,16 @@
 """
-MuJoCo UR5e simulation core (no rclpy): velocity servos, state, Jacobian.
+MuJoCo arm simulation core (no rclpy): velocity servos, state, Jacobian.
 
-One :meth:`UR5eSim.step` is one control period (default 2 ms, the 500 Hz
+The arm is a robot description of :mod:`dlc_ros.robots` (default the UR5e);
+sizes (n joints) come from it.  The figures below are the UR5e's.
+
+One :meth:`ArmSim.step` is one control period (default 2 ms, the 500 Hz
 publish period of DESIGN.md section 2) made of ``substeps`` physics steps
 (default 2 x 1 ms, ``implicitfast`` integrator so the stiff velocity servos
 stay stable).  The joint velocity command is held over the period, clamped
-to the UR5e limit |qdot| <= pi rad/s, and tracked by the velocity servos of
-:mod:`dlc_ros.robots.ur5e_mjcf` (torque limited to 150 / 28 N m, gravity
-compensated).
+to the arm's joint speed limits (UR5e: |qdot| <= pi rad/s), and tracked by
+the velocity servos of the arm's MJCF (:mod:`dlc_ros.robots.mjcf`; UR5e:
+torque limited to 150 / 28 N m), gravity compensated.
 
 Servo lag (``python -m sim_bridge.bench --no-node --lag``: home
 configuration, a velocity step on one joint at a time, 1 ms physics step):
@@ -22,23 +25,23 @@ pi rad/s by up to ~15 % for a few periods.
 What is measured comes from :mod:`sim_bridge.sensor_model` (all off by
 default, seeded): tool tip offset, pose rate, latency and noise, the
 fresh-stamped pose delay of the fault tests and joint position noise.
-:meth:`UR5eSim.jacobian` is the exact Jacobian of the measured point (the
+:meth:`ArmSim.jacobian` is the exact Jacobian of the measured point (the
 tool tip), joint velocities and efforts are exact.
 """
 
 import mujoco
 import numpy as np
 
-from dlc_ros.robots.ur5e import HOME_Q, JOINT_NAMES
-from dlc_ros.robots.ur5e_mjcf import build_mjcf, POSITION_LIMITS, VELOCITY_LIMIT
+from dlc_ros import robots
 from sim_bridge.sensor_model import SensorModel, tip_position
 
 
-class UR5eSim:
+class ArmSim:
     """
-    UR5e in MuJoCo driven by joint velocity commands.
+    An arm in MuJoCo driven by joint velocity commands.
 
-    :param initial_positions: joint positions (6,) rad, UR order.
+    :param initial_positions: joint positions (n,) rad in the arm's joint
+        order; None: the arm's home pose.
     :param control_period: duration (s) of one :meth:`step`.
     :param physics_timestep: requested MuJoCo time step (s); the period is
         split into ``round(control_period / physics_timestep)`` equal steps.
@@ -49,19 +52,23 @@ class UR5eSim:
     :param gravity: gravity on (compensated by the drives) when True.
     :param sensor: further :data:`sim_bridge.sensor_model.DEFAULTS` settings
         (pose_rate, pose_latency, tool_offset, joint_noise_std).
+    :param robot: the arm, a name of :data:`dlc_ros.robots.ROBOTS` or a
+        RobotDescription.
     """
 
-    joint_names = JOINT_NAMES
-
-    def __init__(self, initial_positions=HOME_Q, control_period=0.002,
+    def __init__(self, initial_positions=None, control_period=0.002,
                  physics_timestep=0.001, pose_noise_std=0.0,
-                 pose_delay_steps=0, seed=0, gravity=True, **sensor):
+                 pose_delay_steps=0, seed=0, gravity=True, robot=robots.DEFAULT_ROBOT,
+                 **sensor):
         if not control_period > 0.0 or not physics_timestep > 0.0:
             raise ValueError('control_period and physics_timestep must be > 0')
+        self.robot = robots.get(robot) if isinstance(robot, str) else robot
+        self.joint_names = self.robot.joint_names
+        self.num_joints = self.robot.num_joints
         self.substeps = max(1, int(round(control_period / physics_timestep)))
         self.control_period = float(control_period)
         self.model = mujoco.MjModel.from_xml_string(
-            build_mjcf(timestep=control_period / self.substeps, gravity=gravity))
+            self.robot.build_mjcf(timestep=control_period / self.substeps, gravity=gravity))
         self.data = mujoco.MjData(self.model)
         self._site = self.model.site('tool0').id
         self._body = int(self.model.site_bodyid[self._site])
@@ -69,7 +76,10 @@ class UR5eSim:
         self._quat = np.zeros(4)
         self.sensor = SensorModel(self.control_period, seed, pose_noise_std=pose_noise_std,
                                   pose_delay_steps=pose_delay_steps, **sensor)
-        self.initial_positions = check_positions(initial_positions)
+        if initial_positions is None:
+            initial_positions = self.robot.home
+        self.initial_positions = check_positions(initial_positions, self.robot)
+        self._velocity_limits = np.asarray(self.robot.velocity_limits, dtype=float)
         self.reset()
 
     # ----------------------------------------------------------------- setup
@@ -100,11 +110,11 @@ class UR5eSim:
         return self.sensor.delay_steps
 
     def reset(self, q=None, step_count=0):
-        """Put the arm at rest at ``q`` (6,) (default: initial positions) at step_count."""
-        q = self.initial_positions if q is None else check_positions(q)
+        """Put the arm at rest at ``q`` (n,) (default: initial positions) at step_count."""
+        q = self.initial_positions if q is None else check_positions(q, self.robot)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = q
-        self._command = np.zeros(6)
+        self._command = np.zeros(self.num_joints)
         self.data.ctrl[:] = 0.0
         self.step_count = int(step_count)
         # Forward so the effort at rest is the holding torque.
@@ -116,23 +126,24 @@ class UR5eSim:
     # --------------------------------------------------------------- command
     def set_velocity_command(self, qdot):
         """
-        Hold the joint velocity command qdot (6,) rad/s from the next step on.
+        Hold the joint velocity command qdot (n,) rad/s from the next step on.
 
-        Values are clamped to +-pi rad/s.  A non-finite value or a wrong
-        shape raises ValueError and leaves the previous command in place.
-        Return the command actually applied (6,).
+        Values are clamped to the joint speed limits.  A non-finite value or
+        a wrong shape raises ValueError and leaves the previous command in
+        place.  Return the command actually applied (n,).
         """
         cmd = np.asarray(qdot, dtype=float)
-        if cmd.shape != (6,):
-            raise ValueError(f'expected 6 joint velocities, got shape {cmd.shape}')
+        if cmd.shape != (self.num_joints,):
+            raise ValueError(f'expected {self.num_joints} joint velocities, '
+                             f'got shape {cmd.shape}')
         if not np.all(np.isfinite(cmd)):
             raise ValueError('non-finite joint velocity command')
-        self._command = np.clip(cmd, -VELOCITY_LIMIT, VELOCITY_LIMIT)
+        self._command = np.clip(cmd, -self._velocity_limits, self._velocity_limits)
         return self._command.copy()
 
     @property
     def command(self):
-        """Return the held (clamped) joint velocity command, shape (6,), rad/s."""
+        """Return the held (clamped) joint velocity command, shape (n,), rad/s."""
         return self._command.copy()
 
     # -------------------------------------------------------------- stepping
@@ -163,22 +174,22 @@ class UR5eSim:
 
     @property
     def q(self):
-        """Return the joint positions (6,) rad."""
+        """Return the joint positions (n,) rad."""
         return self.data.qpos.copy()
 
     @property
     def qdot(self):
-        """Return the joint velocities (6,) rad/s."""
+        """Return the joint velocities (n,) rad/s."""
         return self.data.qvel.copy()
 
     @property
     def effort(self):
-        """Return the joint torques (6,) N m applied by the drives (incl. gravity)."""
+        """Return the joint torques (n,) N m applied by the drives (incl. gravity)."""
         return self.data.qfrc_actuator.copy()
 
     @property
     def measured_q(self):
-        """Return the published joint positions (6,) rad (q + joint_noise_std noise)."""
+        """Return the published joint positions (n,) rad (q + joint_noise_std noise)."""
         return self._measured_q.copy()
 
     @property
@@ -209,7 +220,7 @@ class UR5eSim:
         return None if latest is None else latest.quaternion.copy()
 
     def jacobian(self):
-        """Return the exact 3x6 position Jacobian of the measured point (tool tip)."""
+        """Return the exact 3 x n position Jacobian of the measured point (tool tip)."""
         if np.any(self.sensor.tool_offset):
             mujoco.mj_jac(self.model, self.data, self._jacp, None, self._tip()[0], self._body)
         else:
@@ -225,17 +236,10 @@ class UR5eSim:
         return pos, np.array([x, y, z, w])
 
 
-def check_positions(q):
-    """Return q as a float array (6,) or raise ValueError naming the problem."""
-    arr = np.asarray(q, dtype=float)
-    if arr.shape != (6,):
-        raise ValueError(f'initial_positions needs 6 values (UR order), got {arr.size}')
-    if not np.all(np.isfinite(arr)):
-        raise ValueError('initial_positions must be finite')
-    lim = np.asarray(POSITION_LIMITS)
-    bad = np.flatnonzero(np.abs(arr) > lim)
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(f'initial_positions[{i}] ({JOINT_NAMES[i]}) = {arr[i]:.4f} rad '
-                         f'outside [-{lim[i]:.4f}, {lim[i]:.4f}]')
-    return arr
+def check_positions(q, robot=robots.DEFAULT_ROBOT):
+    """Return q as a float array (n,) or raise ValueError naming the problem."""
+    robot = robots.get(robot) if isinstance(robot, str) else robot
+    reason = robot.limit_problem(q, 'initial_positions')
+    if reason:
+        raise ValueError(reason)
+    return np.asarray(q, dtype=float)

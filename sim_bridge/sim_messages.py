@@ -29,14 +29,14 @@ def stamp(nanoseconds):
 
 
 def new_joint_state(joint_names):
-    """Return a JointState with the names set (UR order)."""
+    """Return a JointState with the names set (the arm's joint order)."""
     msg = JointState()
     msg.name = list(joint_names)
     return msg
 
 
 def fill_joint_state(msg, t, q, qdot, effort):
-    """Fill ``msg`` with time t (Time) and q, qdot, effort (6,)."""
+    """Fill ``msg`` with time t (Time) and q, qdot, effort (n,)."""
     msg.header.stamp = t
     msg.position = array.array('d', q.tobytes())
     msg.velocity = array.array('d', qdot.tobytes())
@@ -71,21 +71,21 @@ def new_clock():
     return Clock()
 
 
-def new_jacobian():
-    """Return a Float64MultiArray laid out as 3x6 row-major ('rows', 'cols')."""
+def new_jacobian(rows, cols):
+    """Return a Float64MultiArray laid out as rows x cols row-major ('rows', 'cols')."""
     msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label='rows', size=3, stride=18),
-                      MultiArrayDimension(label='cols', size=6, stride=6)]
+    msg.layout.dim = [MultiArrayDimension(label='rows', size=rows, stride=rows * cols),
+                      MultiArrayDimension(label='cols', size=cols, stride=cols)]
     return msg
 
 
 def fill_jacobian(msg, jac):
-    """Fill ``msg`` with the 3x6 Jacobian ``jac`` (row-major)."""
+    """Fill ``msg`` with the p x n Jacobian ``jac`` (row-major)."""
     msg.data = array.array('d', jac.tobytes())
     return msg
 
 
-def parse_command(msg, size=6):
+def parse_command(msg, size):
     """
     Return (command list or None, reason) for a Float64MultiArray command.
 
@@ -101,10 +101,10 @@ def parse_command(msg, size=6):
     return list(data), ''
 
 
-def diagnostics(t, name, level, message, values):
+def diagnostics(t, name, level, message, values, hardware_id):
     """Return a DiagnosticArray with one status; values is a dict str -> object."""
     status = DiagnosticStatus(level=LEVELS[level], name=name, message=message,
-                              hardware_id='mujoco_ur5e')
+                              hardware_id=hardware_id)
     status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
     out = DiagnosticArray()
     out.header.stamp = t

@@ -1,12 +1,15 @@
 """
-MuJoCo UR5e simulator node (executable ``sim``), DESIGN.md sections 2 and 3.
+MuJoCo arm simulator node (executable ``sim``), DESIGN.md sections 2 and 3.
 
-Publishes ``/joint_states``, ``/clock``, ``/sim/jacobian`` (3x6, evaluation
-only) every control period, ``/tcp_pose_broadcaster/pose`` (frame ``base``)
-as the sensor model releases it (default every period, stamped like the
-joint state; see :mod:`sim_bridge.sensor_model` for pose_rate, pose_latency,
-tool_offset, noise) and ``/diagnostics`` every ``diagnostics_period``; subscribes
-``/forward_velocity_controller/commands`` (6 joint velocities, UR order).
+The arm is the robot description named by the ``robot`` parameter
+(dlc_ros.robots; default ``ur5e``, 6 joints).  Publishes ``/joint_states``,
+``/clock``, ``/sim/jacobian`` (3 x n, evaluation only) every control period,
+``/tcp_pose_broadcaster/pose`` (frame ``base``) as the sensor model releases
+it (default every period, stamped like the joint state; see
+:mod:`sim_bridge.sensor_model` for pose_rate, pose_latency, tool_offset,
+noise) and ``/diagnostics`` every ``diagnostics_period``; subscribes
+``/forward_velocity_controller/commands`` (n joint velocities, the arm's
+joint order).
 All stamps are simulated time (step count x period) whatever
 ``use_sim_time`` says, so the node is its own time source.
 
@@ -25,9 +28,10 @@ Modes:
 
 Commands follow forward_velocity_controller: a message with the wrong
 length or a non-finite value is dropped whole (throttled error, WARN on
-/diagnostics) and the last valid command is held; values beyond pi rad/s are
-clamped by the core.  Service ``~/reset`` (std_srvs/Trigger) puts the arm
-back at ``initial_positions`` at rest, keeping the clock running.
+/diagnostics) and the last valid command is held; values beyond the joint
+speed limits (UR5e: pi rad/s) are clamped by the core.  Service ``~/reset``
+(std_srvs/Trigger) puts the arm back at ``initial_positions`` at rest,
+keeping the clock running.
 """
 
 import argparse
@@ -49,7 +53,7 @@ from dlc_ros.cli import parse
 from dlc_ros.ros.spin import spin_until_shutdown
 from sim_bridge import sensor_model
 from sim_bridge import sim_messages as sm
-from sim_bridge.sim_core import UR5eSim
+from sim_bridge.sim_core import ArmSim
 from sim_bridge.sim_params import check, sensor_settings
 from sim_bridge.sim_ros_params import declare_all
 
@@ -59,7 +63,7 @@ REPUBLISH_PERIOD = 0.1  # s, initial state re-sent until a controller answers
 
 
 class SimNode(Node):
-    """ROS 2 front end of :class:`sim_bridge.sim_core.UR5eSim`."""
+    """ROS 2 front end of :class:`sim_bridge.sim_core.ArmSim`."""
 
     def __init__(self, node_name='sim', *, context=None, parameter_overrides=None,
                  **kwargs):
@@ -68,9 +72,10 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.p = declare_all(self)
         self._period_ns = int(round(1e9 / self.p['publish_rate']))
-        self.sim = UR5eSim(self.p['initial_positions'], self._period_ns * 1e-9,
-                           self.p['physics_timestep'], seed=self.p['seed'],
-                           **sensor_settings(self.p))
+        self.sim = ArmSim(self.p['initial_positions'], self._period_ns * 1e-9,
+                          self.p['physics_timestep'], seed=self.p['seed'],
+                          robot=self.p['robot'], **sensor_settings(self.p))
+        self._zero = np.zeros(self.sim.num_joints)
         self._drop_rng = np.random.default_rng(self.p['seed'] + 1)
         self.lockstep = self.p['mode'] == 'lockstep'
         self._group = MutuallyExclusiveCallbackGroup()
@@ -82,7 +87,7 @@ class SimNode(Node):
         self._pub_diag = self.create_publisher(sm.DiagnosticArray, '/diagnostics', qos)
         self._msg_js = sm.new_joint_state(self.sim.joint_names)
         self._msg_pose, self._msg_clock = sm.new_pose(), sm.new_clock()
-        self._msg_jac = sm.new_jacobian()
+        self._msg_jac = sm.new_jacobian(3, self.sim.num_joints)
         self._counts = dict(commands=0, dropped=0, lockstep_timeouts=0, overruns=0,
                             pose_dropped=0, command_timeouts=0)
         self._window = dict(self._counts)
@@ -105,13 +110,14 @@ class SimNode(Node):
             self.create_timer(self._period_ns * 1e-9, self._on_realtime_tick,
                               callback_group=self._group)
         self.get_logger().info(
-            f'UR5e simulator in {self.p["mode"]} mode at {self.p["publish_rate"]:g} Hz, '
+            f'{self.p["robot"]} simulator in {self.p["mode"]} mode at '
+            f'{self.p["publish_rate"]:g} Hz, '
             f'{self.sim.substeps} physics substeps per period')
 
     # ------------------------------------------------------------ parameters
     def _on_set_parameters(self, params):
         for param in params:
-            reason = check(param.name, param.value)
+            reason = check(param.name, param.value, self._robot_name())
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
         if hasattr(self, 'sim'):
@@ -121,6 +127,12 @@ class SimNode(Node):
                 return SetParametersResult(successful=False, reason=reason)
             self._apply_runtime(params)
         return SetParametersResult(successful=True)
+
+    def _robot_name(self):
+        """Return the ``robot`` parameter (declared first; read-only)."""
+        if self.has_parameter('robot'):
+            return self.get_parameter('robot').value
+        return None
 
     def _apply_runtime(self, params):
         """Take parameter changes that are allowed while running into effect."""
@@ -135,7 +147,7 @@ class SimNode(Node):
 
     # -------------------------------------------------------------- commands
     def _on_command(self, msg):
-        cmd, reason = sm.parse_command(msg)
+        cmd, reason = sm.parse_command(msg, self.sim.num_joints)
         if cmd is None:
             self._counts['dropped'] += 1
             self._last_drop_reason = reason
@@ -182,7 +194,7 @@ class SimNode(Node):
         if self.p['command_timeout_enabled'] and not self._timed_out:
             idle = (self.sim.step_count - self._last_command_step) * self._period_ns * 1e-9
             if idle >= self.p['command_timeout']:
-                self.sim.set_velocity_command(np.zeros(6))
+                self.sim.set_velocity_command(self._zero)
                 self._counts['command_timeouts'] += 1
                 self._timed_out = True
         self.sim.step()
@@ -232,7 +244,8 @@ class SimNode(Node):
                       real_time_factor=f'{rtf:.3f}', **self._counts,
                       command=np.array2string(self.sim.command, precision=4))
         self._pub_diag.publish(sm.diagnostics(
-            sm.stamp(steps * self._period_ns), 'sim: ur5e', level, message, values))
+            sm.stamp(steps * self._period_ns), f'sim: {self.p["robot"]}', level, message,
+            values, f'mujoco_{self.p["robot"]}'))
 
 
 def status_of(new, drop_reason, timed_out):
@@ -254,7 +267,8 @@ def status_of(new, drop_reason, timed_out):
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros sim``."""
     parser = argparse.ArgumentParser(
-        prog='sim', description='MuJoCo UR5e simulator node (parameters via --ros-args)')
+        prog='sim', description='MuJoCo arm simulator node (parameters via --ros-args; '
+        'robot:=<name> picks the arm)')
     _, ros_args = parse(parser, argv)
     rclpy.init(args=['sim', *ros_args])
     node = None

@@ -9,9 +9,9 @@ range.  :func:`check` returns the reason a value is refused (or None).
 from collections import namedtuple
 import math
 
+from dlc_ros import robots
 from sim_bridge import sensor_model
 from sim_bridge.sim_core import check_positions
-from dlc_ros.robots.ur5e import HOME_Q
 
 #: name, default, description (with units), min, max, read_only, choices
 SimParam = namedtuple('SimParam', 'name default description min max read_only choices')
@@ -19,6 +19,10 @@ SimParam = namedtuple('SimParam', 'name default description min max read_only ch
 MODES = ('realtime', 'lockstep')
 
 SIM_PARAMS = (
+    SimParam('robot', robots.DEFAULT_ROBOT,
+             'the simulated arm: a robot description of dlc_ros.robots (sets the joint '
+             'names, sizes, limits and the MJCF model)',
+             None, None, True, robots.ROBOTS),
     SimParam('mode', 'realtime',
              "'realtime': paced to the wall clock at publish_rate; 'lockstep': advance "
              'one period per received command (or after lockstep_timeout)',
@@ -31,8 +35,10 @@ SIM_PARAMS = (
              'round(period / physics_timestep) equal substeps (servo gains are '
              'stable up to 1 ms)',
              0.0001, 0.001, True, None),
-    SimParam('initial_positions', [float(v) for v in HOME_Q],
-             'joint positions at start and on ~/reset (rad, 6 values, UR order)',
+    # Default None: the robot's home pose (resolved by default_value).
+    SimParam('initial_positions', None,
+             "joint positions at start and on ~/reset (rad, one per joint in the arm's "
+             "order; default the robot's home pose)",
              None, None, False, None),
     SimParam('lockstep_timeout', 0.5,
              'lockstep: advance with the held command when no command arrived for '
@@ -75,7 +81,7 @@ SIM_PARAMS = (
              0.0, 1.0, False, None),
     SimParam('seed', 0, 'seed of pose noise and message loss', 0, 2 ** 31 - 1, True, None),
     SimParam('publish_jacobian', True,
-             'publish the ground-truth 3x6 position Jacobian on /sim/jacobian',
+             'publish the ground-truth 3 x n position Jacobian on /sim/jacobian',
              None, None, False, None),
     SimParam('diagnostics_period', 0.5, 'period of /diagnostics (s, wall clock)',
              0.05, 10.0, False, None),
@@ -84,8 +90,19 @@ SIM_PARAMS = (
 SPEC_BY_NAME = {p.name: p for p in SIM_PARAMS}
 
 
-def check(name, value):
-    """Return why ``value`` is not acceptable for parameter ``name``, or None."""
+def default_value(spec, robot):
+    """Return the default of ``spec`` for the arm named ``robot``."""
+    if spec.name == 'initial_positions':
+        return [float(v) for v in robots.get(robot).home]
+    return spec.default
+
+
+def check(name, value, robot=None):
+    """
+    Return why ``value`` is not acceptable for parameter ``name``, or None.
+
+    ``robot``: the arm the positions are for (default: the default robot).
+    """
     spec = SPEC_BY_NAME.get(name)
     if spec is None:
         return None
@@ -93,7 +110,7 @@ def check(name, value):
         return f'{name} must be one of {", ".join(spec.choices)}, got {value!r}'
     if name == 'initial_positions':
         try:
-            check_positions(list(value))
+            check_positions(list(value), robot or robots.DEFAULT_ROBOT)
         except (TypeError, ValueError) as exc:
             return str(exc)
         return None

@@ -2,7 +2,7 @@
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-from sim_bridge.sim_params import SIM_PARAMS
+from sim_bridge.sim_params import default_value, SIM_PARAMS
 
 
 def descriptor(spec):
@@ -21,10 +21,11 @@ def descriptor(spec):
 
 
 def declare_all(node):
-    """Declare every parameter on ``node``; return a dict name -> value."""
+    """Declare every parameter on ``node`` (``robot`` first); return a dict name -> value."""
     values = {}
     for spec in SIM_PARAMS:
-        param = node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        default = default_value(spec, values.get('robot', spec.default))
+        param = node.declare_parameter(spec.name, default, descriptor(spec))
         value = param.value
         if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
             value = [float(v) for v in value]

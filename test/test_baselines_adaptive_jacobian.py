@@ -1,15 +1,21 @@
 """A2 adaptive Jacobian control (Cheah et al. 2006): convergence and the Lyapunov sign."""
 
-from baselines_support import Recorder, ur5e_jacobian
+from baselines_support import Recorder, ur5e_jacobian, WRISTS
 from core_support import closed_loop
 import numpy as np
 import pytest
 
 from dlc_ros.core.baselines import AdaptiveJacobianController
-from dlc_ros.core.baselines.dh_regressor import true_parameters
+from dlc_ros.core.baselines.dh_regressor import length_parameters
 from dlc_ros.core.config import ControllerConfig
+from dlc_ros.robots import ur5e
 
 GAIN = 1000.0
+
+
+def true_parameters():
+    """Return the UR5e's published lengths (a2, a3, d4, d5, d6), m."""
+    return length_parameters(ur5e.D, ur5e.A)[3]
 
 
 def wrong_lengths(seed=0, error=0.3):
@@ -33,7 +39,8 @@ def lyapunov(out, thetas):
 
 
 def run(cls, learning=True, laps=4):
-    ctrl = cls(wrong_lengths(), ControllerConfig.tracking(), adaptation_gain=GAIN)
+    ctrl = cls(ur5e.TABLE, WRISTS, ControllerConfig.tracking(), initial_theta=wrong_lengths(),
+               adaptation_gain=GAIN)
     ctrl.learning_enabled = learning
     rec = Recorder(ctrl, 'theta')
     return closed_loop(rec, ur5e_jacobian, laps=laps, period=4.0), rec.history, ctrl
@@ -65,4 +72,4 @@ def test_lyapunov_function_does_not_increase_and_flipped_sign_makes_it_grow():
 
 def test_gain_must_be_positive():
     with pytest.raises(ValueError, match='adaptation_gain'):
-        AdaptiveJacobianController(true_parameters(), adaptation_gain=-1.0)
+        AdaptiveJacobianController(ur5e.TABLE, WRISTS, adaptation_gain=-1.0)

@@ -3,21 +3,29 @@
 import numpy as np
 import pytest
 
-from dlc_ros.core.baselines.dh_regressor import (
-    PARAMETER_NAMES, true_parameters, UR5eRegressor)
+from dlc_ros import robots
+from dlc_ros.core.baselines.dh_regressor import DHRegressor, length_parameters
 from dlc_ros.robots import ur5e as kin
 
 
-@pytest.mark.parametrize('num_joints', [3, 6])
-def test_regressor_times_true_lengths_is_true_jacobian_times_qdot(num_joints):
+def regressor(robot, num_joints, fixed_angles):
+    table = robot.dh
+    return DHRegressor(table.d, table.a, table.alpha, num_joints, fixed_angles)
+
+
+@pytest.mark.parametrize('name', robots.ROBOTS)
+@pytest.mark.parametrize('num_joints', [3, None])
+def test_regressor_times_true_lengths_is_true_jacobian_times_qdot(name, num_joints):
+    robot = robots.get(name)
+    m = num_joints or robot.num_joints
     rng = np.random.default_rng(7)
-    reg = UR5eRegressor(num_joints=num_joints, fixed_angles=rng.uniform(-3, 3, 6 - num_joints))
-    theta = true_parameters()
+    reg = regressor(robot, m, rng.uniform(-3, 3, robot.num_joints - m))
+    theta = reg.true_theta
     for _ in range(50):
-        q = rng.uniform(-np.pi, np.pi, num_joints)
-        qdot = rng.normal(size=num_joints)
+        q = rng.uniform(-np.pi, np.pi, m)
+        qdot = rng.normal(size=m)
         full_q = np.concatenate([q, reg.fixed_angles])
-        jac = kin.position_jacobian(full_q)[:, :num_joints]
+        jac = robot.position_jacobian(full_q)[:, :m]
         np.testing.assert_allclose(reg.regressor(q, qdot) @ theta, jac @ qdot, rtol=0, atol=1e-12)
         np.testing.assert_allclose(reg.jacobian(q, theta), jac, rtol=0, atol=1e-12)
 
@@ -26,8 +34,8 @@ def test_regressor_matches_finite_difference_of_fk_with_other_lengths():
     # Linearity in theta: with made-up lengths the regressor still equals the
     # velocity of the DH forward kinematics built from those lengths.
     rng = np.random.default_rng(3)
-    reg = UR5eRegressor()
-    theta = true_parameters() * rng.uniform(0.5, 1.5, len(PARAMETER_NAMES))
+    reg = regressor(robots.get('ur5e'), 3, kin.HOME_Q[3:])
+    theta = reg.true_theta * rng.uniform(0.5, 1.5, reg.num_parameters)
     d, a = kin.D.copy(), kin.A.copy()
     a[1], a[2], d[3], d[4], d[5] = theta
     q = rng.uniform(-np.pi, np.pi, 3)
@@ -41,10 +49,12 @@ def test_regressor_matches_finite_difference_of_fk_with_other_lengths():
     np.testing.assert_allclose(reg.regressor(q, qdot) @ theta, fd, atol=1e-8)
 
 
-def test_true_parameters_are_the_published_lengths():
-    np.testing.assert_array_equal(true_parameters(), [-0.425, -0.3922, 0.1333, 0.0997, 0.0996])
+def test_ur5e_parameters_are_the_published_lengths():
+    names, _, _, theta = length_parameters(kin.D, kin.A)
+    assert names == ('a2', 'a3', 'd4', 'd5', 'd6')
+    np.testing.assert_array_equal(theta, [-0.425, -0.3922, 0.1333, 0.0997, 0.0996])
 
 
 def test_bad_joint_count_is_refused():
     with pytest.raises(ValueError, match='num_joints'):
-        UR5eRegressor(num_joints=0)
+        regressor(robots.get('ur5e'), 0, kin.HOME_Q)

@@ -1,16 +1,18 @@
 """Every baseline honours the controller interface: shapes, NaN guard, labels, limits."""
 
-from baselines_support import HOME_Q3, ur5e_jacobian
+from baselines_support import HOME_Q3, ur5e_jacobian, WRISTS
 import numpy as np
 import pytest
 
 from dlc_ros.core.baselines import BASELINES, make_baseline
 from dlc_ros.core.config import ControllerConfig
+from dlc_ros.robots import ur5e
 
 KWARGS = {
     'known_jacobian': {'jacobian_fn': ur5e_jacobian},
     'broyden': {'initial_jacobian': ur5e_jacobian(HOME_Q3)},
     'rls': {'initial_jacobian': ur5e_jacobian(HOME_Q3)},
+    'adaptive_jacobian': {'dh_table': ur5e.TABLE, 'fixed_angles': WRISTS},
 }
 
 

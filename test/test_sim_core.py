@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from sim_bridge.sim_core import UR5eSim
+from sim_bridge.sim_core import ArmSim
 from dlc_ros.robots.ur5e import HOME_Q, position_jacobian, tool0_position
 
 
 def test_jacobian_matches_finite_differences():
     """mj_jacSite equals central differences of the tool0 position (and the DH Jacobian)."""
-    sim = UR5eSim()
+    sim = ArmSim()
     rng = np.random.default_rng(7)
     h = 1e-6
     for q in rng.uniform(-2.5, 2.5, size=(20, 6)):
@@ -29,7 +29,7 @@ def test_jacobian_matches_finite_differences():
 
 def test_state_after_reset_and_step():
     """Pose and Jacobian are those of the current q after stepping (not one substep old)."""
-    sim = UR5eSim()
+    sim = ArmSim()
     np.testing.assert_allclose(sim.q, HOME_Q)
     sim.set_velocity_command([0.5, -0.4, 0.3, 0.2, -0.2, 0.1])
     sim.step_for(0.1)
@@ -43,7 +43,7 @@ def test_state_after_reset_and_step():
 def test_constant_velocity_is_tracked_within_servo_lag():
     """After a few 2 ms periods every joint moves at the commanded velocity."""
     cmd = np.array([0.3, -0.25, 0.4, 0.5, -0.5, 0.6])
-    sim = UR5eSim()
+    sim = ArmSim()
     sim.set_velocity_command(cmd)
     sim.step_for(0.02)  # 10 periods: past the lag of a small step
     np.testing.assert_allclose(sim.qdot, cmd, rtol=0.02)
@@ -58,7 +58,7 @@ def test_random_configurations_track_moderate_commands():
     for _ in range(25):
         q = rng.uniform(-2.5, 2.5, 6)
         cmd = rng.uniform(-1.0, 1.0, 6)
-        sim = UR5eSim(initial_positions=q)
+        sim = ArmSim(initial_positions=q)
         sim.set_velocity_command(cmd)
         sim.step_for(0.05)
         np.testing.assert_allclose(sim.qdot, cmd, atol=0.02)
@@ -67,7 +67,7 @@ def test_random_configurations_track_moderate_commands():
 def test_small_step_reaches_63_percent_within_two_periods():
     """The documented lag: 63 % of a 0.2 rad/s step within 2 periods on every joint."""
     for j in range(6):
-        sim = UR5eSim()
+        sim = ArmSim()
         cmd = np.zeros(6)
         cmd[j] = 0.2
         sim.set_velocity_command(cmd)
@@ -78,7 +78,7 @@ def test_small_step_reaches_63_percent_within_two_periods():
 @pytest.mark.parametrize('joint', range(6))
 def test_command_clamped_to_pi_and_torque_limited(joint):
     """A 10 rad/s command is clamped to pi rad/s; drive torques stay within 150/28 N m."""
-    sim = UR5eSim()
+    sim = ArmSim()
     cmd = np.zeros(6)
     cmd[joint] = -10.0 if joint % 2 else 10.0
     applied = sim.set_velocity_command(cmd)
@@ -99,7 +99,7 @@ def test_command_clamped_to_pi_and_torque_limited(joint):
                                  [np.inf, 0, 0, 0, 0, 0]])
 def test_bad_command_refused_previous_held(bad):
     """Wrong length or non-finite commands raise and keep the previous command."""
-    sim = UR5eSim()
+    sim = ArmSim()
     sim.set_velocity_command([0.1, 0.2, 0.3, 0.0, 0.0, 0.0])
     with pytest.raises(ValueError):
         sim.set_velocity_command(bad)
@@ -109,7 +109,7 @@ def test_bad_command_refused_previous_held(bad):
 def test_pose_delay_and_noise_are_seeded():
     """Delay shows the pose of N periods ago; noise has the set std and repeats per seed."""
     cmd = [0.5, 0.5, 0.5, 0.0, 0.0, 0.0]
-    exact, delayed = UR5eSim(), UR5eSim(pose_delay_steps=3)
+    exact, delayed = ArmSim(), ArmSim(pose_delay_steps=3)
     trace = []
     for sim in (exact, delayed):
         sim.set_velocity_command(cmd)
@@ -121,7 +121,7 @@ def test_pose_delay_and_noise_are_seeded():
     np.testing.assert_allclose(delayed.true_tool0_position, trace[-1], atol=1e-12)
 
     def noisy(seed):
-        sim = UR5eSim(pose_noise_std=0.001, seed=seed)
+        sim = ArmSim(pose_noise_std=0.001, seed=seed)
         errs = []
         for _ in range(400):
             sim.step()
@@ -139,4 +139,4 @@ def test_invalid_initial_positions_refused():
     for q, word in (([0.0] * 5, '6 values'), ([np.nan] * 6, 'finite'),
                     ([0.0, 0.0, 4.0, 0.0, 0.0, 0.0], 'elbow_joint')):
         with pytest.raises(ValueError, match=word):
-            UR5eSim(initial_positions=q)
+            ArmSim(initial_positions=q)

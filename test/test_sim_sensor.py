@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sim_bridge.sensor_model import check_settings, DEFAULTS, SensorModel
-from sim_bridge.sim_core import UR5eSim
+from sim_bridge.sim_core import ArmSim
 
 CMD = [0.4, -0.3, 0.5, 0.3, -0.4, 0.5]
 
@@ -22,7 +22,7 @@ def _run(sim, steps):
 
 def test_defaults_are_one_exact_pose_per_period_stamped_now():
     """Default: every period releases the exact tip (= tool0) stamped with that period."""
-    sim = UR5eSim()
+    sim = ArmSim()
     for step, tip, samples in _run(sim, 20):
         assert [s.stamp_step for s in samples] == [step]
         np.testing.assert_array_equal(samples[0].position, tip)
@@ -32,7 +32,7 @@ def test_defaults_are_one_exact_pose_per_period_stamped_now():
 
 def test_rate_and_latency_stamp_the_measurement_time():
     """60 Hz, 30 ms: 120 poses in 2 s, each the tip at its stamp, released 15 periods later."""
-    sim = UR5eSim(pose_rate=60.0, pose_latency=0.030)
+    sim = ArmSim(pose_rate=60.0, pose_latency=0.030)
     trace = _run(sim, 1000)
     tips = {step: tip for step, tip, _ in trace}
     released = [(step, s) for step, _, samples in trace for s in samples]
@@ -49,7 +49,7 @@ def test_rate_and_latency_stamp_the_measurement_time():
 
 def test_fault_delay_keeps_fresh_stamps_on_top_of_latency():
     """pose_delay_steps: old data, stamp as if fresh (invisible); latency still shows."""
-    sim = UR5eSim(pose_delay_steps=4, pose_latency=0.004)
+    sim = ArmSim(pose_delay_steps=4, pose_latency=0.004)
     trace = _run(sim, 30)
     tips = {step: tip for step, tip, _ in trace}
     for step, _, samples in trace[6:]:
@@ -61,7 +61,7 @@ def test_fault_delay_keeps_fresh_stamps_on_top_of_latency():
 def test_pose_noise_is_seeded_with_the_set_std():
     """Noise: the set std, the same per seed, other per seed, independent of joint noise."""
     def errors(seed, joint_noise=0.0):
-        sim = UR5eSim(pose_noise_std=2e-4, pose_rate=60.0, seed=seed,
+        sim = ArmSim(pose_noise_std=2e-4, pose_rate=60.0, seed=seed,
                       joint_noise_std=joint_noise)
         out = []
         for step, tip, samples in _run(sim, 3000):
@@ -77,20 +77,20 @@ def test_pose_noise_is_seeded_with_the_set_std():
 
 def test_joint_noise_on_positions_only():
     """joint_noise_std perturbs the published positions (set std), not the true state."""
-    sim = UR5eSim(joint_noise_std=1e-3, seed=1)
+    sim = ArmSim(joint_noise_std=1e-3, seed=1)
     diffs = []
     for _ in range(500):
         sim.step()
         diffs.append(sim.measured_q - sim.q)
     assert np.std(diffs) == pytest.approx(1e-3, rel=0.15)
-    np.testing.assert_array_equal(UR5eSim(joint_noise_std=1e-3, seed=1).measured_q,
-                                  UR5eSim(joint_noise_std=1e-3, seed=1).measured_q)
+    np.testing.assert_array_equal(ArmSim(joint_noise_std=1e-3, seed=1).measured_q,
+                                  ArmSim(joint_noise_std=1e-3, seed=1).measured_q)
 
 
 def test_tool_tip_pose_and_jacobian():
     """The tip is tool0 + R offset; the Jacobian is that of the tip (finite differences)."""
     offset = np.array([0.02, -0.05, 0.15])
-    sim = UR5eSim(tool_offset=offset)
+    sim = ArmSim(tool_offset=offset)
     _run(sim, 50)
     rot = sim.data.site_xmat[sim._site].reshape(3, 3)
     np.testing.assert_allclose(sim.true_point_position,
@@ -109,7 +109,7 @@ def test_tool_tip_pose_and_jacobian():
 
 def test_tool_offset_changed_at_run_time():
     """Grasping a tool moves the next sample's point at once; queued samples keep tool0."""
-    sim = UR5eSim(pose_latency=0.01)
+    sim = ArmSim(pose_latency=0.01)
     _run(sim, 10)
     before = sim.true_point_position
     sim.set_sensor(tool_offset=[0.0, 0.0, 0.15])
@@ -140,7 +140,7 @@ def test_bad_settings_refused_with_reason(change, words):
         model.configure(**change)
     assert model.settings == dict(DEFAULTS, pose_rate=60.0)
     with pytest.raises(ValueError, match=words):
-        UR5eSim(**change)
+        ArmSim(**change)
 
 
 def test_node_publishes_slow_late_poses_and_takes_a_tool_at_run_time(ros):

@@ -22,7 +22,7 @@ import numpy as np
 
 from dlc_ros.bench.pretrained import DEFAULTS, home_dataset, pretrained_weights
 from dlc_ros.core.baselines import make_baseline
-from dlc_ros.core.baselines.dh_regressor import true_parameters
+from dlc_ros.core.baselines.dh_regressor import length_parameters
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.robots import ur5e as kin
@@ -36,10 +36,11 @@ NAMES = ('deep_region', 'deep_tracking', 'A0_known_jacobian', 'A1_frozen_network
 LENGTH_ERROR = 0.3
 
 
-def wrong_lengths(seed=0, error=LENGTH_ERROR):
-    """Return the UR5e lengths each off by +-error (seeded signs)."""
+def wrong_lengths(table=kin.TABLE, seed=0, error=LENGTH_ERROR):
+    """Return the DH table's lengths each off by +-error (seeded signs)."""
+    theta = length_parameters(table.d, table.a)[3]
     rng = np.random.default_rng(seed)
-    return true_parameters() * (1.0 + error * rng.choice([-1.0, 1.0], 5))
+    return theta * (1.0 + error * rng.choice([-1.0, 1.0], theta.size))
 
 
 #: Controllers built on the deep network (``deep_overrides`` apply to them).
@@ -74,8 +75,8 @@ def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=Non
     elif name == 'A1_frozen_network':
         ctrl = make_baseline('frozen_network', tracking, weights_file=weights)
     elif name == 'A2_adaptive_jacobian':
-        ctrl = make_baseline('adaptive_jacobian', tracking, initial_theta=wrong_lengths(),
-                             fixed_angles=start_q[3:])
+        ctrl = make_baseline('adaptive_jacobian', tracking, dh_table=kin.TABLE,
+                             fixed_angles=start_q[3:], initial_theta=wrong_lengths())
     elif name == 'A3_single_layer':
         ctrl = make_baseline('single_layer', tracking)
         ds = home_dataset(DEFAULTS['samples'], DEFAULTS['spread'], DEFAULTS['qdot_std'],

@@ -1,7 +1,7 @@
 """
 Tracking suite: every controller closed loop on the MuJoCo UR5e, in-process.
 
-No ROS: :class:`sim_bridge.sim_core.UR5eSim` and the controller run in
+No ROS: :class:`sim_bridge.sim_core.ArmSim` and the controller run in
 lockstep at 500 Hz (one sim step per control step, as the sim node's
 lockstep mode does).  Each control step reads q, qdot of the three major
 joints and the measured tool0 position, calls ``controller.step`` and holds
@@ -27,7 +27,7 @@ import numpy as np
 from dlc_ros.bench.metrics import tracking_metrics
 from dlc_ros.bench.roster import build, NAMES
 from dlc_ros.trajectory import compose, shapes
-from sim_bridge.sim_core import UR5eSim
+from sim_bridge.sim_core import ArmSim
 
 RATE = 500.0
 ABORT_ERROR = 0.3
@@ -55,7 +55,7 @@ def make_plan(kind, home_x, laps=3, lap_period=None):
 
 def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None):
     """Run controller ``name`` on trajectory ``kind``; return a dict of figures."""
-    sim = UR5eSim(control_period=1.0 / RATE)
+    sim = ArmSim(control_period=1.0 / RATE)
     ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log,
                  deep_overrides=deep_overrides)
     plan, period = make_plan(kind, sim.tool0_position, laps, lap_period)

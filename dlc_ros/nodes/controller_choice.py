@@ -7,14 +7,18 @@ eq9-eq261, eq16/eq16a); the other names are the issue-8 baselines of
 must supply on top of the core:
 
 - ``known_jacobian`` (A0, evaluation only): the true Jacobian is the latest
-  ``/sim/jacobian`` message (3x6 row-major, UR joint order), of which the
-  columns of the controlled joints are kept (:class:`SimJacobian`); until one
+  ``/sim/jacobian`` message (3 x len(joint_names) row-major, in the order of
+  ``joint_names``), of which the columns of the controlled joints are kept
+  (:class:`SimJacobian`); until one
   arrives the node commands zero velocity (WARN).  No other type subscribes it.
 - ``broyden`` / ``rls`` (A4): the initial estimate is the Jacobian of the
   deep network (``weights_file``, or the seeded random initialisation if
   empty) at the first joint angles stepped, so the estimator starts where
   the pre-trained controller would; the first /sim/jacobian would leak the
   ground truth into a baseline that must not see it.
+- ``adaptive_jacobian`` (A2): the known structure is the DH table of the
+  ``robot`` description (dlc_ros.robots), the joints not controlled held at
+  that robot's home angles.
 - ``frozen_network`` / ``tracking_only`` load ``weights_file``; ``deep`` too.
 """
 
@@ -22,21 +26,22 @@ import numpy as np
 
 from dlc_ros.core.baselines import make_baseline
 from dlc_ros.core.controller import DeepJacobianController
-from dlc_ros.ros.controller_params import CONTROLLER_TYPES, UR_JOINTS
+from dlc_ros import robots
+from dlc_ros.ros.controller_params import CONTROLLER_TYPES
 
 
 class SimJacobian:
     """
     The latest ground-truth Jacobian (p, m) of the controlled joints.
 
-    ``columns``: index of each controlled joint in the UR order of the
-    /sim/jacobian message (p x 6, row-major).
+    ``columns``: index of each controlled joint in the joint order of the
+    /sim/jacobian message (p x num_joints, row-major).
     """
 
-    def __init__(self, columns, task_dim=3, num_ur_joints=6):
+    def __init__(self, columns, num_joints, task_dim=3):
         """Start with no Jacobian (:attr:`ready` False)."""
         self.columns = list(columns)
-        self.shape = (task_dim, num_ur_joints)
+        self.shape = (task_dim, num_joints)
         self.J = np.zeros((task_dim, len(self.columns)))
         self.ready = False
 
@@ -57,11 +62,13 @@ class SimJacobian:
         return self.J
 
 
-def build_controller(kind, config, controlled, weights_file=''):
+def build_controller(kind, config, joints, controlled, weights_file='', robot='ur5e'):
     """
     Return (core, sim_jacobian or None, seed network or None) for ``kind``.
 
-    ``controlled``: the m joints driven (names of UR_JOINTS).  The seed
+    ``joints``: every joint of the command (and /sim/jacobian) in order;
+    ``controlled``: the m joints driven (names in ``joints``); ``robot``:
+    the description whose structure adaptive_jacobian knows.  The seed
     network (broyden, rls) gives the initial estimate at the first joint
     state (:func:`seed_estimate`).  Raises ValueError when the type cannot
     run with these settings.
@@ -77,15 +84,16 @@ def build_controller(kind, config, controlled, weights_file=''):
     if kind in ('frozen_network', 'tracking_only'):
         return make_baseline(kind, config, m, 3, weights_file=weights_file or None), None, None
     if kind == 'known_jacobian':
-        missing = [j for j in controlled if j not in UR_JOINTS]
-        if missing:
-            raise ValueError(f'known_jacobian: controlled joints {missing} are not UR joints '
-                             f'{list(UR_JOINTS)} (the columns of /sim/jacobian)')
-        source = SimJacobian([UR_JOINTS.index(j) for j in controlled])
+        source = SimJacobian([list(joints).index(j) for j in controlled], len(joints))
         return make_baseline(kind, config, m, 3, jacobian_fn=source), source, None
-    if kind == 'adaptive_jacobian' and list(controlled) != list(UR_JOINTS[:m]):
-        raise ValueError(f'adaptive_jacobian needs the leading UR joints as controlled_joints '
-                         f'(its regressor holds the others fixed), got {list(controlled)}')
+    if kind == 'adaptive_jacobian':
+        arm = robots.get(robot)
+        if list(controlled) != list(arm.joint_names[:m]):
+            raise ValueError(f'adaptive_jacobian needs the leading {robot} joints as '
+                             f'controlled_joints (its regressor holds the others fixed), '
+                             f'got {list(controlled)}')
+        return make_baseline(kind, config, m, 3, dh_table=arm.dh,
+                             fixed_angles=arm.home[m:]), None, None
     if kind in ('broyden', 'rls'):
         seed = DeepJacobianController(config, m, 3)
         if weights_file:

@@ -72,7 +72,8 @@ class ControllerNode(WeightsServices, Node):
         self._cmd_index = [self.joints.index(j) for j in self.controlled]
         self.kind = self.p['controller_type']
         self.core, self.sim_jacobian, self._seed = choice.build_controller(
-            self.kind, self.config, self.controlled, self.p['weights_file'])
+            self.kind, self.config, self.joints, self.controlled, self.p['weights_file'],
+            self.p['robot'])
         # the frozen network never learns, whatever learning_enabled says
         self._can_learn = self.kind != 'frozen_network'
         self._lock = threading.RLock()

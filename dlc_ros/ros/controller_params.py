@@ -8,12 +8,14 @@ is accepted only if ``ControllerConfig.validate()`` and the node checks pass;
 otherwise it is refused with the reason and the last good set is kept.
 """
 
+from dlc_ros import robots
 from dlc_ros.core.baselines import BASELINES
 from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
 from dlc_ros.ros.parameters import check_choices, NodeParam as P
 
-UR_JOINTS = ('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
-             'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint')
+#: The default arm's joints and the joints its paper experiment controls.
+UR_JOINTS = robots.get('ur5e').joint_names
+UR_CONTROLLED = robots.get('ur5e').controlled_joints
 
 #: Values of ``controller_type``: the deep controller and the issue-8 baselines.
 CONTROLLER_TYPES = ('deep',) + tuple(BASELINES)
@@ -26,10 +28,15 @@ NODE_SPECS = (
       'and tracking_only (load weights_file), adaptive_jacobian, single_layer, broyden and '
       'rls (initial Jacobian: the deep network of weights_file at the first joint state)',
       read_only=True, choices=CONTROLLER_TYPES),
+    P('robot', 'string', robots.DEFAULT_ROBOT,
+      'robot description (dlc_ros.robots) whose DH table is the known structure of '
+      'adaptive_jacobian (A2); the other controllers do not use it',
+      read_only=True, choices=robots.ROBOTS),
     P('joint_names', 'string_array', UR_JOINTS,
       'all joints of the command vector, in the order of '
-      '/forward_velocity_controller/commands (UR order)', read_only=True),
-    P('controlled_joints', 'string_array', UR_JOINTS[:3],
+      '/forward_velocity_controller/commands and of /sim/jacobian\'s columns (the arm\'s '
+      'order)', read_only=True),
+    P('controlled_joints', 'string_array', UR_CONTROLLED,
       'joints the learned Jacobian drives (the paper: the 3 major axes); the others '
       'are commanded zero velocity', read_only=True),
     P('joint_state_timeout', 'double', 0.5,
@@ -80,7 +87,8 @@ def config_from_values(values):
 
 def check_node_values(values):
     """Return a reason if the node settings in ``values`` are inconsistent, else ''."""
-    reason = check_choices(NODE_SPECS, {'controller_type': values['controller_type']})
+    reason = check_choices(NODE_SPECS, {'controller_type': values['controller_type'],
+                                        'robot': values['robot']})
     if reason:
         return reason
     joints, controlled = list(values['joint_names']), list(values['controlled_joints'])

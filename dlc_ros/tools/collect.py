@@ -3,7 +3,7 @@ Pre-training data near home from the MuJoCo UR5e core (no ROS), Section 4.
 
 The paper pre-trains the network offline on (q, qdot, xdot) collected only
 in a region around home.  Here the three major joints of
-:class:`sim_bridge.sim_core.UR5eSim` follow a smooth random reference q_ref
+:class:`sim_bridge.sim_core.ArmSim` follow a smooth random reference q_ref
 (minimum-jerk moves between random waypoints inside +-box of home, see
 :func:`reference`), commanded as qdot = qdot_ref + k (q_ref - q)
 (wrists zero velocity).  The measured tool0 position x and q are sampled
@@ -23,7 +23,7 @@ import numpy as np
 from dlc_ros.core.dataset import dataset_from_time_series, make_dataset
 from dlc_ros.trajectory import compose, shapes
 from dlc_ros.robots import ur5e as kin
-from sim_bridge.sim_core import UR5eSim
+from sim_bridge.sim_core import ArmSim
 
 MAJOR = 3  # shoulder_pan, shoulder_lift, elbow
 SEGMENT = (0.4, 1.2)  # s, range of the durations of the moves between waypoints
@@ -70,7 +70,7 @@ def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None):
     """
     rng = np.random.default_rng(seed)
     duration = max(60.0, 0.04 * samples) if duration is None else float(duration)
-    sim = UR5eSim()
+    sim = ArmSim()
     dt = sim.control_period
     steps = int(round(duration / dt))
     f = reference(rng, box, duration)
@@ -101,7 +101,7 @@ def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None):
 
 def true_jacobians(qs):
     """Return the simulator's exact 3x3 position Jacobians (K, 3, 3) at major angles qs."""
-    sim = UR5eSim()
+    sim = ArmSim()
     out = []
     for q in np.atleast_2d(qs):
         sim.reset(np.concatenate([q, kin.HOME_Q[MAJOR:]]))

@@ -6,7 +6,7 @@ name                      controller
 ========================  ===================================================
 ``known_jacobian``        A0 resolved rate with the true Jacobian (ceiling)
 ``frozen_network``        A1 pre-trained deep network, weights frozen
-``adaptive_jacobian``     A2 Cheah et al. 2006 adaptive Jacobian (UR5e lengths)
+``adaptive_jacobian``     A2 Cheah et al. 2006 adaptive Jacobian (DH lengths)
 ``single_layer``          A3 single-layer network per column, Lyapunov update
 ``broyden`` / ``rls``     A4 Jacobian from measured increments
 ``tracking_only``         A5 deep network, all layers from the tracking error
@@ -22,7 +22,6 @@ from dlc_ros.core.baselines.known_jacobian import KnownJacobianController
 from dlc_ros.core.baselines.secant_estimation import SecantJacobianController
 from dlc_ros.core.baselines.single_layer import SingleLayerController
 from dlc_ros.core.baselines.tracking_only import TrackingOnlyDeepController
-from dlc_ros.core.baselines.dh_regressor import true_parameters
 
 #: Names accepted by :func:`make_baseline`.
 BASELINES = ('known_jacobian', 'frozen_network', 'adaptive_jacobian', 'single_layer',
@@ -35,8 +34,9 @@ def make_baseline(name, config=None, num_joints=3, task_dim=3, **kwargs):
 
     Extra keyword arguments go to its constructor: ``jacobian_fn`` (required
     by known_jacobian), ``weights_file`` (frozen_network, tracking_only),
-    ``initial_theta`` (adaptive_jacobian, default: the published lengths,
-    i.e. no kinematic error), ``initial_jacobian`` (broyden, rls; required),
+    ``dh_table`` and ``fixed_angles`` (adaptive_jacobian, required: the
+    arm's kinematic structure; ``initial_theta`` defaults to the table's
+    lengths, i.e. no kinematic error), ``initial_jacobian`` (broyden, rls; required),
     and each class's gains.  Raises ValueError naming the choices.
     """
     if name == 'known_jacobian':
@@ -46,8 +46,7 @@ def make_baseline(name, config=None, num_joints=3, task_dim=3, **kwargs):
         return frozen_network_controller(config, kwargs.pop('weights_file', None),
                                          num_joints, task_dim)
     if name == 'adaptive_jacobian':
-        theta = kwargs.pop('initial_theta', None)
-        return AdaptiveJacobianController(true_parameters() if theta is None else theta,
+        return AdaptiveJacobianController(kwargs.pop('dh_table'), kwargs.pop('fixed_angles'),
                                           config, num_joints, task_dim, **kwargs)
     if name == 'single_layer':
         return SingleLayerController(config, num_joints, task_dim, **kwargs)

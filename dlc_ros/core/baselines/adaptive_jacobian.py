@@ -11,8 +11,9 @@ the kinematic level used by Matsuno & Cheah (eq00):
     \dot{\hat\theta} = L\, Y^T(q, \dot q)\, \Delta x,
 
 with :math:`\hat J(q,\hat\theta)\dot q = Y(q,\dot q)\hat\theta` linear in the
-unknown link lengths theta (5,) = (a2, a3, d4, d5, d6)
-(:mod:`dlc_ros.core.baselines.dh_regressor`), Delta x = x - x_d (p,),
+unknown link lengths theta of the arm's DH table (for the UR5e (5,) =
+(a2, a3, d4, d5, d6); :mod:`dlc_ros.core.baselines.dh_regressor`),
+Delta x = x - x_d (p,),
 L > 0 the adaptation gain (n_theta,) or scalar.
 
 Sign (Lyapunov): with Delta theta = theta - theta_hat and J_hat square and
@@ -29,28 +30,34 @@ that produced the command.
 import numpy as np
 
 from dlc_ros.core.baselines.base import BaselineController
-from dlc_ros.core.baselines.dh_regressor import (PARAMETER_NAMES,
-                                                 regressor_from_basis, UR5eRegressor)
+from dlc_ros.core.baselines.dh_regressor import DHRegressor, regressor_from_basis
 
 
 class AdaptiveJacobianController(BaselineController):
     """
-    Known-structure adaptive Jacobian controller for the UR5e's major joints.
+    Known-structure adaptive Jacobian controller for the leading joints of a DH arm.
 
-    ``initial_theta`` (5,) m: the initial length estimates (PARAMETER_NAMES
-    order); ``adaptation_gain`` L (scalar or (5,)) > 0; ``fixed_angles``: the
-    wrist angles assumed by the structure (default the home wrist angles).
+    ``dh_table``: the arm's standard DH table (``d``, ``a``, ``alpha``
+    attributes), the known structure, passed in by the host;
+    ``fixed_angles`` (n - m,): the angles of the joints not controlled,
+    assumed by the structure; ``initial_theta`` (n_theta,) m: the initial
+    length estimates (``regressor.names`` order; default the table's own
+    lengths, i.e. no kinematic error); ``adaptation_gain`` L (scalar or
+    (n_theta,)) > 0.
     """
 
     name = 'A2_adaptive_jacobian'
 
-    def __init__(self, initial_theta, config=None, num_joints=3, task_dim=3,
-                 adaptation_gain=1000.0, fixed_angles=None):
+    def __init__(self, dh_table, fixed_angles, config=None, num_joints=3, task_dim=3,
+                 initial_theta=None, adaptation_gain=1000.0):
         """Build the regressor and set the initial estimates."""
         super().__init__(config, num_joints, task_dim)
         if task_dim != 3:
-            raise ValueError(f'the UR5e position regressor has task_dim 3, got {task_dim}')
-        self.regressor = UR5eRegressor(num_joints, fixed_angles)
+            raise ValueError(f'the DH position regressor has task_dim 3, got {task_dim}')
+        self.regressor = DHRegressor(dh_table.d, dh_table.a, dh_table.alpha, num_joints,
+                                     fixed_angles)
+        if initial_theta is None:
+            initial_theta = self.regressor.true_theta
         self.theta = np.asarray(initial_theta, dtype=float).reshape(
             self.regressor.num_parameters).copy()
         gain = np.broadcast_to(np.asarray(adaptation_gain, dtype=float), self.theta.shape)
@@ -64,7 +71,7 @@ class AdaptiveJacobianController(BaselineController):
         return self.regressor.jacobian(q, self.theta)
 
     def parameters(self):
-        """Return [theta_hat (5,)]."""
+        """Return [theta_hat (n_theta,)]."""
         return [self.theta]
 
     def parameter_names(self):
@@ -77,7 +84,7 @@ class AdaptiveJacobianController(BaselineController):
 
     def theta_dict(self):
         """Return {name: estimate (m)} of the current length estimates."""
-        return dict(zip(PARAMETER_NAMES, self.theta.tolist()))
+        return dict(zip(self.regressor.names, self.theta.tolist()))
 
     def _estimate(self, q, qdot, x, dt):
         # One basis evaluation serves both the Jacobian and the regressor.

@@ -1,7 +1,7 @@
 r"""
-UR5e position regressor: the known kinematic structure of baseline A2.
+Position regressor of a standard-DH arm: the known kinematic structure of A2.
 
-The tool0 position of a standard-DH arm is linear in the link lengths::
+The flange position of a standard-DH arm is linear in the link lengths::
 
     x(q) = sum_i a_i x_i(q) + d_i z_{i-1}(q)
 
@@ -15,47 +15,66 @@ kinematic, dynamic and actuator models", kinematic level:
            \qquad \hat J(q, \hat\theta) = \sum_j \hat\theta_j B_j(q)
 
 with basis Jacobians B_j (p, m).  Only the first ``m`` joints move; the
-remaining (wrist) joints are held at fixed angles, part of the known
-structure.  d1 has no effect on the velocity and is not a parameter.
+remaining joints are held at fixed angles, part of the known structure.
+
+The parameters are the non-zero lengths of the table the caller passes in
+(:func:`length_parameters`): every a_i, then every d_i but d_1 (along the
+fixed z_0, it has no effect on the velocity).  This module knows no arm.
 """
 
 import numpy as np
 
-from dlc_ros.robots.ur5e import A, ALPHA, D, HOME_Q, link_frames
 
-#: Parameter names, in the order of theta.
-PARAMETER_NAMES = ('a2', 'a3', 'd4', 'd5', 'd6')
-#: (kind, DH joint index i, 1-based) of each parameter.
-_PARAMETERS = (('a', 2), ('a', 3), ('d', 4), ('d', 5), ('d', 6))
-_IS_A = np.array([kind == 'a' for kind, _ in _PARAMETERS])
-#: Frame whose axis carries the length: x_i for a_i, z_{i-1} for d_i.
-_FRAME = np.array([i if kind == 'a' else i - 1 for kind, i in _PARAMETERS])
-#: _MOVES[j, k]: joint k + 1 moves parameter j's vector (a_i: k < i, d_i: k < i - 1).
-_MOVES = np.array([[1.0 if k < f else 0.0 for k in range(6)] for f in _FRAME])
-
-
-def true_parameters():
-    """Return the UR5e's published lengths theta (5,) in PARAMETER_NAMES order, m."""
-    return np.array([A[i - 1] if kind == 'a' else D[i - 1] for kind, i in _PARAMETERS])
-
-
-class UR5eRegressor:
+def length_parameters(d, a):
     """
-    Basis Jacobians B_j(q) of the UR5e tool0 position in the link lengths.
+    Return (names, kinds, indices, values) of the lengths theta of a DH table.
 
-    ``num_joints`` (m) leading joints are controlled; the others are fixed at
-    ``fixed_angles`` (6 - m,), default the paper's home wrist angles.
+    names like 'a2', 'd4' (1-based joint index); kinds 'a' or 'd'.
+    """
+    params = [('a', i + 1, v) for i, v in enumerate(a) if v != 0.0]
+    params += [('d', i + 1, v) for i, v in enumerate(d) if v != 0.0 and i > 0]
+    names = tuple(f'{k}{i}' for k, i, _ in params)
+    return (names, tuple(k for k, _, _ in params), np.array([i for _, i, _ in params]),
+            np.array([v for _, _, v in params], dtype=float))
+
+
+def _rotations(q, alpha):
+    """Return the n + 1 rotations R_0..R_n of DH frames base..flange."""
+    out = np.empty((len(alpha) + 1, 3, 3))
+    out[0] = np.eye(3)
+    for i, (qi, al) in enumerate(zip(q, alpha)):
+        ct, st, ca, sa = np.cos(qi), np.sin(qi), np.cos(al), np.sin(al)
+        out[i + 1] = out[i] @ np.array([[ct, -st * ca, st * sa],
+                                        [st, ct * ca, -ct * sa],
+                                        [0.0, sa, ca]])
+    return out
+
+
+class DHRegressor:
+    """
+    Basis Jacobians B_j(q) of the flange position of a DH arm in its link lengths.
+
+    ``d``, ``a``, ``alpha`` (n,): the arm's DH table (only alpha and which
+    lengths are non-zero are used as structure; :attr:`true_theta` keeps the
+    table's lengths).  ``num_joints`` (m) leading joints are controlled; the
+    others are fixed at ``fixed_angles`` (n - m,).
     """
 
-    def __init__(self, num_joints=3, fixed_angles=None):
-        """Set the controlled joint count and the fixed angles of the rest."""
-        if not 1 <= num_joints <= 6:
-            raise ValueError(f'num_joints must be in [1, 6], got {num_joints}')
+    def __init__(self, d, a, alpha, num_joints, fixed_angles):
+        """Set the structure, the controlled joint count and the fixed angles."""
+        self.alpha = np.asarray(alpha, dtype=float)
+        n = len(self.alpha)
+        if not 1 <= num_joints <= n:
+            raise ValueError(f'num_joints must be in [1, {n}], got {num_joints}')
         self.num_joints = int(num_joints)
-        if fixed_angles is None:
-            fixed_angles = HOME_Q[num_joints:]
-        self.fixed_angles = np.asarray(fixed_angles, dtype=float).reshape(6 - num_joints)
-        self.num_parameters = len(_PARAMETERS)
+        self.fixed_angles = np.asarray(fixed_angles, dtype=float).reshape(n - num_joints)
+        self.names, kinds, index, self.true_theta = length_parameters(d, a)
+        self.num_parameters = len(self.names)
+        self._is_a = np.array([k == 'a' for k in kinds])
+        # Frame whose axis carries the length: x_i for a_i, z_{i-1} for d_i.
+        self._frame = np.where(self._is_a, index, index - 1)
+        # _moves[j, k]: joint k + 1 moves parameter j's vector (k < frame).
+        self._moves = (np.arange(n)[None, :] < self._frame[:, None]).astype(float)
 
     def basis(self, q):
         """
@@ -65,16 +84,14 @@ class UR5eRegressor:
         """
         full_q = np.concatenate([np.asarray(q, dtype=float).reshape(self.num_joints),
                                  self.fixed_angles])
-        # Rotations do not depend on the lengths: the true table is used only
-        # for its twists alpha; the translations are discarded.
-        frames = link_frames(full_q, D, A, ALPHA)
-        axes_z = frames[:, :3, 2]
-        # a_i moves along x_i, d_i along z_{i-1} (frame _FRAME[j]).
-        vecs = np.where(_IS_A[:, None], frames[_FRAME, :3, 0], frames[_FRAME, :3, 2])
+        rot = _rotations(full_q, self.alpha)
+        axes_z = rot[:, :, 2]
+        # a_i moves along x_i, d_i along z_{i-1} (frame _frame[j]).
+        vecs = np.where(self._is_a[:, None], rot[self._frame, :, 0], rot[self._frame, :, 2])
         m = self.num_joints
         # dvec/dq_k = z_{k-1} x vec for the joints k that move it (mask).
         cols = np.cross(axes_z[None, :m, :], vecs[:, None, :])       # (n_theta, m, 3)
-        cols *= _MOVES[:, :m, None]
+        cols *= self._moves[:, :m, None]
         return cols.transpose(0, 2, 1)
 
     def jacobian(self, q, theta):
