@@ -62,7 +62,7 @@ def test_pose_noise_is_seeded_with_the_set_std():
     """Noise: the set std, the same per seed, other per seed, independent of joint noise."""
     def errors(seed, joint_noise=0.0):
         sim = ArmSim(pose_noise_std=2e-4, pose_rate=60.0, seed=seed,
-                      joint_noise_std=joint_noise)
+                     joint_noise_std=joint_noise)
         out = []
         for step, tip, samples in _run(sim, 3000):
             out += [s.position - tip for s in samples]
