@@ -42,3 +42,31 @@ def test_help_and_unknown_suite(capsys):
     assert exc.value.code == 0
     assert benchmark.main(['nonsense']) == 2
     assert 'unknown suite' in capsys.readouterr().err
+
+
+def test_benchmark_defaults_are_the_experiment_gains():
+    from dlc_ros.bench import roster
+    from dlc_ros.tools import experiment_config
+    region, tracking = roster.configs()
+    assert region == experiment_config.controller_config('region')
+    assert tracking == experiment_config.controller_config('tracking')
+    # the values come from the experiment's files, not from ControllerConfig's defaults
+    from dlc_ros.core.config import ControllerConfig
+    assert tracking != ControllerConfig.tracking() or region != ControllerConfig()
+    changed = roster.configs({'eta': 0.02})
+    assert changed[0].eta == changed[1].eta == 0.02
+    assert changed[1].alpha_tracking_input == tracking.alpha_tracking_input
+
+
+def test_benchmark_prints_the_gains_it_runs_with():
+    from dlc_ros.tools import experiment_config
+    text = benchmark.gains_text({'beta_module_input': 0.5})
+    for variant in ('tracking', 'region'):
+        values = experiment_config.params(variant)
+        line = text.split(f'gains {variant} (')[1].split('\n')[1]
+        assert f"alpha_tracking_input={values['alpha_tracking_input']:g}" in line
+        assert f"kp_initial={values['kp_initial']:g}" in line
+        assert 'beta_module_input=0.5' in line
+        for path in experiment_config.params_files(variant):
+            assert path in text
+    assert '--set beta_module_input=0.5' in text

@@ -13,9 +13,11 @@ Every learning controller starts from knowledge of the home region only:
   (seeded signs) -- the structure is known, the lengths are not;
 - A0 known Jacobian: the simulator's ground truth at every step (ceiling).
 
-All use the paper's tracking gains (k_p = 10) except deep_region (the
-region-control k_p ramp 0.01 -> 10 over 20 s), and share the safety limits
-of ControllerConfig (damping, max_joint_velocity 1 rad/s).
+All use the experiment's tracking settings (config/tracking.yaml with
+config/experiment_tracking.yaml on top, read by tools.experiment_config, the
+loader of ``experiment``) except deep_region, which uses the experiment's
+region settings; :func:`configs` returns both, so the benchmark prints the
+gains it ran with.
 """
 
 import numpy as np
@@ -23,9 +25,9 @@ import numpy as np
 from dlc_ros.bench.pretrained import DEFAULTS, home_dataset, pretrained_weights
 from dlc_ros.core.baselines import make_baseline
 from dlc_ros.core.baselines.dh_regressor import length_parameters
-from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.robots import ur5e as kin
+from dlc_ros.tools import experiment_config
 
 #: Table order.
 NAMES = ('deep_region', 'deep_tracking', 'A0_known_jacobian', 'A1_frozen_network',
@@ -47,6 +49,16 @@ def wrong_lengths(table=kin.TABLE, seed=0, error=LENGTH_ERROR):
 DEEP = ('deep_region', 'deep_tracking', 'A1_frozen_network', 'A5_tracking_only')
 
 
+def configs(deep_overrides=None):
+    """Return (region, tracking) ControllerConfigs: the experiment's, with ``deep_overrides``."""
+    region = experiment_config.controller_config('region')
+    tracking = experiment_config.controller_config('tracking')
+    if deep_overrides:
+        region = region.replace(**deep_overrides)
+        tracking = tracking.replace(**deep_overrides)
+    return region, tracking
+
+
 def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=None):
     """
     Return controller ``name`` (one of NAMES) for the major joints.
@@ -56,11 +68,7 @@ def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=Non
     deep_overrides: ControllerConfig settings changed for the DEEP ones
     (e.g. a sensitivity study of eta or beta).
     """
-    tracking = ControllerConfig.tracking()
-    region = ControllerConfig()
-    if deep_overrides and name in DEEP:
-        tracking = tracking.replace(**deep_overrides)
-        region = region.replace(**deep_overrides)
+    region, tracking = configs(deep_overrides if name in DEEP else None)
     if name in DEEP:
         weights = pretrained_weights(tracking, log=log)
     if name == 'deep_region':

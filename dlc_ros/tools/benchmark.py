@@ -78,16 +78,36 @@ def _suite_core(args, out):
     return core_table(res)
 
 
+def gains_text(overrides):
+    """Return the lines naming the gains the tracking suite runs with (and their source)."""
+    from dlc_ros.bench.roster import configs
+    from dlc_ros.tools.experiment_config import gains_line, params_files
+    region, tracking = configs(overrides)
+    changed = ' '.join(f'{k}={v}' for k, v in overrides.items())
+    lines = []
+    for variant, config in (('tracking', tracking), ('region', region)):
+        source = ' + '.join(params_files(variant)) + (f' + --set {changed}' if changed else '')
+        lines.append(f'gains {variant} ({source}):\n  {gains_line(config)}')
+    lines.append('deep_region runs with the region gains, every other controller with the '
+                 'tracking gains')
+    return '\n'.join(lines)
+
+
 def _suite_tracking(args, out):
     from dlc_ros.bench import tracking
-    from dlc_ros.bench.roster import NAMES
+    from dlc_ros.bench.roster import configs, NAMES
     from dlc_ros.bench.table import tracking_table
+    from dlc_ros.tools.experiment_config import gains
     overrides = _overrides(args.set)
+    gains_lines = gains_text(overrides)
+    _log(gains_lines)
+    region, tracking_cfg = configs(overrides)
+    out['gains'] = {'region': gains(region), 'tracking': gains(tracking_cfg)}
     rows = tracking.run(args.controllers or NAMES, args.trajectories, laps=args.laps,
                         quick=args.quick, log=_log, deep_overrides=overrides)
     out['deep_overrides'] = overrides
     out['tracking'] = rows
-    return tracking_table(rows)
+    return gains_lines + '\n\n' + tracking_table(rows)
 
 
 def _suite_sim(args, out):
