@@ -59,18 +59,20 @@ def configs(deep_overrides=None):
     return region, tracking
 
 
-def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=None):
+def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=None, seed=0):
     """
     Return controller ``name`` (one of NAMES) for the major joints.
 
     true_jacobian() -> (3, 3): the plant's true Jacobian now (only A0 uses
     it); start_q (6,): the start configuration (A4's initial estimate);
     deep_overrides: ControllerConfig settings changed for the DEEP ones
-    (e.g. a sensitivity study of eta or beta).
+    (e.g. a sensitivity study of eta or beta); seed: the prior's seed (the
+    pre-training samples and training order of DEEP and A3, A2's length
+    error signs); 0 is the default prior.
     """
     region, tracking = configs(deep_overrides if name in DEEP else None)
     if name in DEEP:
-        weights = pretrained_weights(tracking, log=log)
+        weights = pretrained_weights(tracking, log=log, seed=seed)
     if name == 'deep_region':
         ctrl = DeepJacobianController(region)
         ctrl.load(weights)
@@ -84,11 +86,11 @@ def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=Non
         ctrl = make_baseline('frozen_network', tracking, weights_file=weights)
     elif name == 'A2_adaptive_jacobian':
         ctrl = make_baseline('adaptive_jacobian', tracking, dh_table=kin.TABLE,
-                             fixed_angles=start_q[3:], initial_theta=wrong_lengths())
+                             fixed_angles=start_q[3:], initial_theta=wrong_lengths(seed=seed))
     elif name == 'A3_single_layer':
         ctrl = make_baseline('single_layer', tracking)
         ds = home_dataset(DEFAULTS['samples'], DEFAULTS['spread'], DEFAULTS['qdot_std'],
-                          DEFAULTS['seed'])
+                          seed)
         ctrl.fit(ds.q, ds.qdot, ds.xdot)
     elif name in ('A4_broyden', 'A4_rls'):
         J0 = kin.position_jacobian(start_q)[:, :3]

@@ -24,8 +24,10 @@ import time
 
 import numpy as np
 
+from dlc_ros.bench import conditions
 from dlc_ros.bench.metrics import tracking_metrics
 from dlc_ros.bench.roster import build, NAMES
+from dlc_ros.core.pose_matching import PoseMatcher
 from dlc_ros.trajectory import compose, shapes
 from sim_bridge.sim_core import ArmSim
 
@@ -53,33 +55,59 @@ def make_plan(kind, home_x, laps=3, lap_period=None):
     raise ValueError(f'unknown trajectory {kind!r}; choose lemniscate or circle')
 
 
-def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None):
-    """Run controller ``name`` on trajectory ``kind``; return a dict of figures."""
-    sim = ArmSim(control_period=1.0 / RATE)
-    ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log,
-                 deep_overrides=deep_overrides)
-    plan, period = make_plan(kind, sim.tool0_position, laps, lap_period)
+def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
+            condition='ideal', seed=0):
+    """
+    Run controller ``name`` on trajectory ``kind``; return a dict of figures.
+
+    ``condition`` (dlc_ros.bench.conditions) sets the sensor model, the tool
+    grasped at the start of lap 2 and the pose input: synchronous (the pose of
+    this period, as the node's sync_pose) or matched by stamp
+    (dlc_ros.core.pose_matching, as the node's pose_matching: the step runs on
+    the joint state of the pose's stamp, the command is held in between).
+    ``seed`` seeds the sensor noise and the controllers' priors (roster.build).
+    The figures use the true position of the controlled point (the tool tip).
+    """
+    cond = conditions.get(condition)
     dt = 1.0 / RATE
+    sim = ArmSim(control_period=dt, seed=seed, **cond.sensor)
+    ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log,
+                 deep_overrides=deep_overrides, seed=seed)
+    plan, period = make_plan(kind, sim.true_point_position, laps, lap_period)
     steps = len(plan.times)
+    tool_step = None
+    if cond.tool is not None:
+        tool_step = int(round((plan.shape_start + (conditions.TOOL_LAP - 1) * period) / dt))
+    matcher = PoseMatcher() if cond.pose_matching else None
     err = np.full((steps, 3), np.nan)
     qd = np.zeros((steps, 3))
     damped = np.zeros(steps, bool)
     scaled = np.zeros(steps, bool)
-    errors, first_error, diverged = 0, '', False
+    errors, first_error, diverged, held = 0, '', False, 0
     cmd = np.zeros(6)
     ctrl.reset(sim.tool0_position)
     wall = time.perf_counter()
     for i in range(steps):
-        q, qdot, x = sim.q, sim.qdot, sim.tool0_position
-        res = ctrl.step(q[:3], qdot[:3], x, plan.positions[i], plan.velocities[i], dt,
-                        plan.times[i])
-        err[i] = x - plan.positions[i]
+        if i == tool_step:
+            sim.set_sensor(tool_offset=cond.tool)
+        q, qdot = sim.measured_q, sim.qdot
+        if matcher is None:
+            res = ctrl.step(q[:3], qdot[:3], sim.tool0_position, plan.positions[i],
+                            plan.velocities[i], dt, plan.times[i])
+        else:
+            res = _matched_step(ctrl, matcher, i * dt, q[:3], qdot[:3], plan, i, dt)
+            for sample in sim.pose_samples:  # after the joint state, as the node sees them
+                matcher.add_pose(sample.stamp_step * dt, sample.position)
+        err[i] = sim.true_point_position - plan.positions[i]
         qd[i] = qdot[:3]
-        damped[i], scaled[i] = res.damped, res.velocity_scaled
-        if not res.ok:
-            errors += 1
-            first_error = first_error or f't={plan.times[i]:.3f}s: {res.reason}'
-        cmd[:3] = res.qdot
+        if res is None:
+            held += 1
+        else:
+            damped[i], scaled[i] = res.damped, res.velocity_scaled
+            if not res.ok:
+                errors += 1
+                first_error = first_error or f't={plan.times[i]:.3f}s: {res.reason}'
+            cmd[:3] = res.qdot
         sim.set_velocity_command(cmd)
         sim.step()
         if not np.linalg.norm(err[i]) < ABORT_ERROR:
@@ -91,10 +119,24 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None)
                            plan.shape_start, period, laps)
     if diverged:
         out['last_lap_rms_mm'] = out['last_lap_max_mm'] = None
-    out.update(controller=name, trajectory=kind, laps=laps, lap_period_s=period,
-               steps=n, error_steps=errors, first_error=first_error, diverged=diverged,
-               wall_s=wall, sim_rtf=plan.times[n - 1] / wall if wall > 0 else None)
+    out.update(controller=name, trajectory=kind, condition=condition, seed=seed, laps=laps,
+               lap_period_s=period, steps=n, held_steps=held, error_steps=errors,
+               first_error=first_error, diverged=diverged, wall_s=wall,
+               sim_rtf=plan.times[n - 1] / wall if wall > 0 else None)
     return out
+
+
+def _matched_step(ctrl, matcher, t, q, qdot, plan, i, dt):
+    """Step ``ctrl`` on a pose matched by stamp, or return None (command held)."""
+    m = matcher.add_joint_state(t, q, qdot)
+    if m is None:
+        return None
+    if m.dt is None:
+        ctrl.reset(m.x)  # a new chain: observers start at the measurement
+    k = min(int(round(m.t / dt)), len(plan.times) - 1)
+    # error at the pose's stamp, feedforward now (dlc_ros.core.pose_matching)
+    return ctrl.step(m.q, m.qdot, m.x, plan.positions[k], plan.velocities[i], m.dt or dt,
+                     plan.times[i])
 
 
 def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=False,

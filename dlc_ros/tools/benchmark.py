@@ -12,6 +12,12 @@ Suites (default: all that are available):
   without recording and the joint-state-to-command latency in realtime mode
   (dlc_ros.bench.pipeline).
 
+``--condition NAME ...`` (ideal, camera, tool, camera+tool or all) runs the
+tracking suite under those sensing conditions (dlc_ros.bench.conditions)
+for ``--seeds`` seeds in a pool of ``--workers`` processes and prints one
+table per trajectory (conditions as columns); ``--figure FILE`` draws the
+comparison (dlc_ros.bench.condition_grid).
+
 ``--quick`` shortens laps (T = 8 s lemniscate, 5 s circle), timing samples
 and pipeline windows.  ``--json FILE`` writes every figure.
 """
@@ -22,6 +28,7 @@ import platform
 import sys
 import time
 
+from dlc_ros.bench.conditions import NAMES as CONDITION_NAMES
 from dlc_ros.cli import parse
 
 SUITES = ('core', 'tracking', 'sim', 'pipeline')
@@ -41,6 +48,14 @@ def _parser():
     p.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                    help='ControllerConfig settings for the deep-network controllers of the '
                         'tracking suite (deep_*, A1, A5), e.g. --set beta_tracking_input=0')
+    p.add_argument('--condition', nargs='+', metavar='NAME',
+                   help='tracking suite under sensing conditions: '
+                        f'{", ".join(CONDITION_NAMES)} or all')
+    p.add_argument('--seeds', type=int, default=3,
+                   help='seeds per run with --condition (sensor noise and priors; default 3)')
+    p.add_argument('--workers', type=int, default=2,
+                   help='worker processes with --condition (default 2)')
+    p.add_argument('--figure', metavar='FILE', help='with --condition: comparison figure (PNG)')
     return p
 
 
@@ -103,11 +118,37 @@ def _suite_tracking(args, out):
     _log(gains_lines)
     region, tracking_cfg = configs(overrides)
     out['gains'] = {'region': gains(region), 'tracking': gains(tracking_cfg)}
+    if args.condition:
+        return _condition_grid(args, out, overrides)
     rows = tracking.run(args.controllers or NAMES, args.trajectories, laps=args.laps,
                         quick=args.quick, log=_log, deep_overrides=overrides)
     out['deep_overrides'] = overrides
     out['tracking'] = rows
     return gains_lines + '\n\n' + tracking_table(rows)
+
+
+def _condition_grid(args, out, overrides):
+    from dlc_ros.bench import condition_grid as grid
+    from dlc_ros.bench.conditions import describe, get
+    from dlc_ros.bench.roster import NAMES
+    names = list(CONDITION_NAMES) if 'all' in args.condition else list(args.condition)
+    controllers = args.controllers or list(NAMES)
+    rows = grid.run(controllers, args.trajectories, names, range(args.seeds), laps=args.laps,
+                    quick=args.quick, deep_overrides=overrides, workers=args.workers,
+                    log=_log)
+    agg = grid.aggregate(rows)
+    out['deep_overrides'] = overrides
+    out['conditions'] = {n: describe(get(n)) for n in names}
+    out['tracking'] = rows
+    out['condition_summary'] = [dict(trajectory=k[0], condition=k[1], controller=k[2], **v)
+                                for k, v in agg.items()]
+    text = grid.tables(agg, controllers, args.trajectories, names)
+    if args.figure:
+        grid.figure(agg, controllers, args.trajectories, names, args.figure)
+        text += f'\n\nfigure written to {args.figure}'
+    lines = [describe(get(n)) for n in names]
+    return ('\n'.join(lines) + '\nsame gains in every condition:\n' + gains_text(overrides)
+            + '\n\n' + text)
 
 
 def _suite_sim(args, out):
@@ -153,6 +194,11 @@ def main(argv=None):
     if unknown:
         print(f'benchmark: unknown suite(s) {unknown}; choose from {list(SUITES)}',
               file=sys.stderr)
+        return 2
+    bad = [c for c in args.condition or () if c != 'all' and c not in CONDITION_NAMES]
+    if bad or args.seeds < 1 or args.workers < 1:
+        print(f'benchmark: need --seeds >= 1, --workers >= 1 and conditions of '
+              f'{list(CONDITION_NAMES)} or all (got {bad or ""})', file=sys.stderr)
         return 2
     suites = args.suites or list(SUITES)
     out = {'machine': {'python': platform.python_version(), 'platform': platform.platform(),

@@ -1,0 +1,163 @@
+"""
+Every controller under every sensing condition (benchmark ``--condition``).
+
+Runs :func:`dlc_ros.bench.tracking.run_one` for each condition
+(dlc_ros.bench.conditions) x trajectory x controller x seed in a process
+pool, then aggregates the last-lap RMS over seeds into a table (one per
+trajectory, conditions as columns) and one figure comparing the controllers
+per condition.  The deep controllers get the same settings in every
+condition (``deep_overrides``, no per-condition tuning).
+"""
+
+import concurrent.futures
+import os
+
+import numpy as np
+
+from dlc_ros.bench import conditions, tracking
+from dlc_ros.bench.pretrained import pretrained_weights
+from dlc_ros.bench.roster import configs
+from dlc_ros.bench.table import render
+
+
+def _job(args):
+    name, kind, cond, seed, laps, lap_period, overrides = args
+    return tracking.run_one(name, kind, laps=laps, lap_period=lap_period,
+                            log=lambda *_: None, deep_overrides=overrides, condition=cond,
+                            seed=seed)
+
+
+def run(controllers, trajectories, condition_names, seeds, laps=3, quick=False,
+        deep_overrides=None, workers=2, log=print):
+    """Return the list of run dicts of the whole grid (seeds: an iterable of ints)."""
+    for name in condition_names:
+        conditions.get(name)  # refuse an unknown condition before any work
+    config = configs(deep_overrides)[1]
+    for seed in seeds:  # pre-train (cached) here, not in racing workers
+        pretrained_weights(config, log=log, seed=seed)
+    jobs = []
+    for cond in condition_names:
+        for kind in trajectories:
+            period = (8.0 if kind == 'lemniscate' else 5.0) if quick else None
+            for name in controllers:
+                for seed in seeds:
+                    jobs.append((name, kind, cond, seed, laps, period, deep_overrides))
+    log(f'{len(jobs)} runs on {workers} worker(s) (load average '
+        f'{", ".join(f"{v:.1f}" for v in os.getloadavg())})')
+    rows = []
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(_job, job): job for job in jobs}
+        for k, fut in enumerate(concurrent.futures.as_completed(futures), 1):
+            row = fut.result()
+            rows.append(row)
+            log(f'  [{k}/{len(jobs)}] {row["condition"]:11s} {row["trajectory"]:10s} '
+                f'{row["controller"]:20s} seed {row["seed"]}: last-lap rms '
+                f'{_fmt(row["last_lap_rms_mm"])} mm{_flags(row)} ({row["wall_s"]:.0f} s)')
+    order = {j[:4]: i for i, j in enumerate(jobs)}
+    rows.sort(key=lambda r: order[(r['controller'], r['trajectory'], r['condition'],
+                                   r['seed'])])
+    return rows
+
+
+def aggregate(rows):
+    """Return {(trajectory, condition, controller): summary dict} over seeds."""
+    groups = {}
+    for r in rows:
+        groups.setdefault((r['trajectory'], r['condition'], r['controller']), []).append(r)
+    out = {}
+    for key, runs in groups.items():
+        rms = [r['last_lap_rms_mm'] for r in runs if r['last_lap_rms_mm'] is not None]
+        out[key] = dict(
+            seeds=len(runs), diverged=sum(r['diverged'] for r in runs),
+            error_runs=sum(r['error_steps'] > 0 for r in runs),
+            rms_mean=float(np.mean(rms)) if rms else None,
+            rms_min=float(np.min(rms)) if rms else None,
+            rms_max=float(np.max(rms)) if rms else None,
+            max_mean=_mean([r['last_lap_max_mm'] for r in runs]),
+            first_error=next((r['first_error'] for r in runs if r['first_error']), ''))
+    return out
+
+
+def tables(agg, controllers, trajectories, condition_names):
+    """Return Markdown tables (one per trajectory): mean last-lap RMS mm [min-max]."""
+    texts = []
+    for kind in trajectories:
+        rows = []
+        for name in controllers:
+            cells = [name]
+            for cond in condition_names:
+                s = agg.get((kind, cond, name))
+                cells.append(_cell(s) if s else 'n/a')
+            rows.append(cells)
+        texts.append(f'{kind}: last-lap RMS mm, mean [min-max] over seeds\n\n'
+                     + render(('controller', *condition_names), rows,
+                              ('s',) * (len(condition_names) + 1)))
+    return '\n\n'.join(texts)
+
+
+def figure(agg, controllers, trajectories, condition_names, path, title=''):
+    """Write one figure: grouped bars of mean last-lap RMS (log scale) per condition."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(trajectories), 1, figsize=(11, 3.6 * len(trajectories)),
+                             squeeze=False)
+    width = 0.8 / len(condition_names)
+    x = np.arange(len(controllers))
+    for ax, kind in zip(axes[:, 0], trajectories):
+        for j, cond in enumerate(condition_names):
+            means, lo, hi, bad = [], [], [], []
+            for name in controllers:
+                s = agg.get((kind, cond, name)) or {}
+                m = s.get('rms_mean')
+                means.append(m if m is not None else np.nan)
+                lo.append(m - s['rms_min'] if m is not None else 0.0)
+                hi.append(s['rms_max'] - m if m is not None else 0.0)
+                bad.append(bool(s.get('diverged') or s.get('error_runs')))
+            pos = x + (j - (len(condition_names) - 1) / 2) * width
+            ax.bar(pos, means, width, yerr=[lo, hi], capsize=2, label=cond)
+            for p, m, b in zip(pos, means, bad):
+                if b:
+                    ax.text(p, m if np.isfinite(m) else 1.0, 'x', ha='center', va='bottom',
+                            color='red', fontsize=9)
+        ax.set_yscale('log')
+        ax.set_ylabel('last-lap RMS |dx| (mm)')
+        ax.set_title(f'{kind}' + (f' - {title}' if title else ''))
+        ax.set_xticks(x)
+        ax.set_xticklabels([c.replace('_', '\n', 1) for c in controllers], fontsize=8)
+        ax.grid(True, axis='y', which='both', alpha=0.3)
+    axes[0, 0].legend(title='condition (bars: seed range, x: diverged/ERROR)', fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _cell(s):
+    if s['rms_mean'] is None:
+        return f'diverged ({s["diverged"]}/{s["seeds"]})'
+    text = f'{s["rms_mean"]:.3g} [{s["rms_min"]:.3g}-{s["rms_max"]:.3g}]'
+    if s['diverged']:
+        text += f' ({s["diverged"]}/{s["seeds"]} diverged)'
+    if s['error_runs']:
+        text += f' ({s["error_runs"]}/{s["seeds"]} ERROR)'
+    return text
+
+
+def _flags(row):
+    out = ''
+    if row['diverged']:
+        out += ' DIVERGED'
+    if row['error_steps']:
+        out += f' ({row["error_steps"]} ERROR steps: {row["first_error"]})'
+    return out
+
+
+def _mean(values):
+    vals = [v for v in values if v is not None]
+    return float(np.mean(vals)) if vals else None
+
+
+def _fmt(v):
+    return 'n/a' if v is None else f'{v:.3f}'
