@@ -79,7 +79,7 @@ def aggregate(rows):
 
 
 def tables(agg, controllers, trajectories, condition_names):
-    """Return Markdown tables (one per trajectory): mean last-lap RMS mm [min-max]."""
+    """Return one Markdown table per trajectory: mean last-lap RMS mm [min-max] over seeds."""
     texts = []
     for kind in trajectories:
         rows = []

@@ -8,7 +8,9 @@ eq16/eq16a) or, by ``controller_type``, one of the issue-8 baselines
 ``/sim/jacobian``; a service a baseline cannot serve answers success=False).
 
 Each new ``/joint_states`` message (with the pose of the same stamp when
-``sync_pose``) is one control step with dt = stamp difference; the
+``sync_pose``) is one control step with dt = stamp difference (with
+``pose_matching``: one step per new pose, on the joint state of its stamp,
+the command held in between; dlc_ros.core.pose_matching); the
 desired x_d, xdot_d come from the active ``/dlc_controller/trajectory`` and
 the k_p ramp clock t is the time since that trajectory started.  All outputs
 carry the joint state's stamp.
@@ -43,6 +45,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from dlc_ros.cli import parse
+from dlc_ros.core.pose_matching import PoseMatcher
 from dlc_ros.nodes import controller_choice as choice
 from dlc_ros.nodes.controller_io import ControllerIO
 from dlc_ros.nodes.controller_services import WeightsServices
@@ -88,6 +91,8 @@ class ControllerNode(WeightsServices, Node):
         self._stamp = None
         self._pose = None
         self._pending_js = None
+        self.matcher = (PoseMatcher(max_gap=self.p['dt_max']) if self.p['pose_matching']
+                        else None)
         now = time.monotonic()
         self._last_js_wall = self._last_pose_wall = now
         self._zero = np.zeros(len(self.joints))
@@ -146,6 +151,9 @@ class ControllerNode(WeightsServices, Node):
             return
         with self._lock:
             self._last_pose_wall = time.monotonic()
+            if self.matcher is not None:  # used at the next joint state
+                self.matcher.add_pose(cv.stamp_to_sec(msg.header.stamp), x)
+                return
             self._pose = (x, cv.stamp_to_sec(msg.header.stamp))
             pending = self._pending_js
             if pending is not None and self._pose[1] >= pending[0]:
@@ -183,6 +191,8 @@ class ControllerNode(WeightsServices, Node):
                 self._primed = False
                 return self._fault('WARN', f'dt = {dt:.3g} s > dt_max = {self.p["dt_max"]}: '
                                    'step skipped, observers reset', 'rejected_dt')
+            if self.matcher is not None:
+                return self._control_matched(t, msg.header.stamp, q, qdot, dt)
             if self.p['sync_pose'] and (self._pose is None or self._pose[1] < t):
                 self._pending_js = (t, msg.header.stamp, q, qdot, dt)
                 return
@@ -213,8 +223,24 @@ class ControllerNode(WeightsServices, Node):
                                f'{arr.times[-1]:.3f} s')
 
     # ------------------------------------------------------------------ step
-    def _control(self, t, stamp, q, qdot, dt):
-        """Run one core step at joint-state time t (s) and publish the results."""
+    def _control_matched(self, t, stamp, q, qdot, dt):
+        """pose_matching: step on a pose matched by stamp, else hold the last command."""
+        m = self.matcher.add_joint_state(t, q, qdot)
+        if m is None:
+            return self._control(t, stamp, q, qdot, dt, hold=True)
+        self._pose = (m.x, m.t)
+        if m.dt is None:
+            self._primed = False  # a new chain: observers restart at this measurement
+        return self._control(t, stamp, m.q, m.qdot, m.dt or dt, t_error=m.t)
+
+    def _control(self, t, stamp, q, qdot, dt, hold=False, t_error=None):
+        """
+        Run one core step at joint-state time t (s) and publish the results.
+
+        pose_matching: ``t_error`` is the pose's stamp (x_d is taken there,
+        xdot_d and the ramp at t); ``hold`` re-sends the last command once
+        every check passed (no new pose to step on).
+        """
         if self._pose is None:
             return self._zero_out('WARN', 'no pose received yet')
         x, t_pose = self._pose
@@ -231,6 +257,8 @@ class ControllerNode(WeightsServices, Node):
             self._primed = False
             return self._zero_out('OK', 'idle: no trajectory received, holding position')
         x_d, xdot_d, t_traj, phase = desired
+        if t_error is not None:
+            x_d = self.tracker.sample(t_error, x)[0]
         if self.sim_jacobian is not None and not self.sim_jacobian.ready:
             self.get_logger().warning('known_jacobian: no /sim/jacobian received yet: zero '
                                       'velocity commanded', throttle_duration_sec=1.0)
@@ -238,6 +266,11 @@ class ControllerNode(WeightsServices, Node):
         if self._seed is not None:
             choice.seed_estimate(self.core, self._seed, q)
             self._seed = None
+        if hold:
+            if not self._primed:
+                return self._zero_out('OK', 'waiting for the next pose')
+            self.io.republish_command()
+            return
         if not self._primed:
             self.core.reset(x)
             self._primed = True
@@ -310,6 +343,8 @@ class ControllerNode(WeightsServices, Node):
             # state starts a fresh dt chain (not refused as 'backwards'), with a new pose
             self._last_t = None
             self._pending_js = self._pose = None
+            if self.matcher is not None:
+                self.matcher.reset()
             self.board.count('watchdog_zeros')
             self._zero_out('WARN', f'{reason}: zero velocity (watchdog)')
 

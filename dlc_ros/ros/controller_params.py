@@ -50,6 +50,11 @@ NODE_SPECS = (
     P('sync_pose', 'bool', True,
       'wait for the pose carrying the joint state stamp before stepping (the simulator '
       'publishes the joint state first); false: step at once with the latest pose'),
+    P('pose_matching', 'bool', False,
+      'for a pose slower and later than the joint states (camera, motion capture): step '
+      'once per new pose on the joint state of its stamp, hold the command in between '
+      '(dlc_ros.core.pose_matching, docs/sensing.md); sync_pose is then not used',
+      read_only=True),
     P('dt_min', 'double', 1e-6,
       'smallest stamp difference stepped; backwards or below it -> zero command, WARN '
       '(a repeated stamp: see repeat_answer_gap), s', 1e-9, 1.0),
