@@ -25,6 +25,8 @@ dlc_controller:
     eta_mode: per_step
     control_period: 0.002
     max_step_dt: 0.05
+    weight_step: bounded
+    weight_rate_limit: 100.0
     alpha_module_input: 4.0
     alpha_module_output: 4.0
     alpha_tracking_input: 4.0

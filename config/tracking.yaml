@@ -2,6 +2,8 @@
 # eq1a, eq9a, eq10a, eq25a, eq261a with control law eq16a; eta = 0.01, alpha = beta = 1,
 # k_p = k_pl = 10 fixed (kp_initial = kp_final, so the ramp is flat), k_s = k_sl = 0.001
 # on the sgn terms; 3-24-24-24-3 sigmoid networks per Jacobian column.
+# Not from the paper: weight_step bounded (exact leakage, normalised rate; the paper
+# integrates nothing explicitly; weight_step: euler is plain explicit Euler).
 # Use: ros2 run dlc_ros controller --ros-args --params-file config/tracking.yaml
 dlc_controller:
   ros__parameters:
@@ -16,6 +18,8 @@ dlc_controller:
     eta_mode: per_step
     control_period: 0.002
     max_step_dt: 0.05
+    weight_step: bounded
+    weight_rate_limit: 100.0
     alpha_module_input: 1.0
     alpha_module_output: 1.0
     alpha_tracking_input: 1.0

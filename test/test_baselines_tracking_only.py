@@ -10,7 +10,8 @@ from dlc_ros.core.config import ControllerConfig
 def test_lower_layer_rates_are_the_gradient_of_e_j_qdot():
     # With beta = 0 every layer below the output moves along
     # d(E^T J_hat(q) qdot)/dW (eq25 for layer n-1, its back-propagation below).
-    cfg = ControllerConfig.tracking(beta_tracking_input=0.0, eta=1.0, eta_mode='per_second')
+    cfg = ControllerConfig.tracking(beta_tracking_input=0.0, eta=1.0, eta_mode='per_second',
+                                    weight_step='euler')
     ctrl = TrackingOnlyDeepController(cfg)
     net = ctrl.network
     rng = np.random.default_rng(4)

@@ -155,16 +155,16 @@ def test_weight_divergence_guard_latches_and_keeps_last_good_weights(monkeypatch
     ctrl.reset(X)
     ctrl.step(**_args())
     before = _snapshot(ctrl)
-    real = controller_module.euler_step
+    real = controller_module.bounded_step
 
     def exploding(net, *args, **kwargs):
         return [10.0 * w for w in real(net, *args, **kwargs)]
-    monkeypatch.setattr(controller_module, 'euler_step', exploding)
+    monkeypatch.setattr(controller_module, 'bounded_step', exploding)
     ctrl.set_config(ctrl.config.replace(weight_norm_limit=20.0))
     res = ctrl.step(**_args())
     assert res.status == 'ERROR' and 'weight_norm_limit' in res.reason and 'rejected' in res.reason
     assert np.array_equal(res.qdot, np.zeros(3)) and _same(before, _snapshot(ctrl))
-    monkeypatch.setattr(controller_module, 'euler_step', real)
+    monkeypatch.setattr(controller_module, 'bounded_step', real)
     again = ctrl.step(**_args())
     assert again.status == 'ERROR' and 'latched' in again.reason
     ctrl.clear_fault()
@@ -195,7 +195,7 @@ def test_non_finite_weight_update_is_rejected(monkeypatch):
 
     def poisoned(net, *args, **kwargs):
         return [np.full_like(w, np.nan) for w in net.arrays()]
-    monkeypatch.setattr(controller_module, 'euler_step', poisoned)
+    monkeypatch.setattr(controller_module, 'bounded_step', poisoned)
     res = ctrl.step(**_args())
     assert res.status == 'ERROR' and 'non-finite' in res.reason
     assert np.array_equal(res.qdot, np.zeros(3)) and _same(before, _snapshot(ctrl))

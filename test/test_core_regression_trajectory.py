@@ -3,8 +3,11 @@ Regression pin: a 200-step closed loop of DeepJacobianController.
 
 The reference values were computed by the controller before the hot-path
 optimisation of the core (commit 7e1c9ac); any later change of the step's
-arithmetic beyond float round-off (rtol 1e-9) fails here.  Each case runs
-the teacher problem of core_support (perturbed start, kinematic plant,
+arithmetic beyond float round-off (rtol 1e-9) fails here.  The first three
+cases pin the Euler weight step; the *_bounded cases (added with
+update_laws.bounded_step; in region_bounded weight_rate_limit is small enough
+for the normaliser to act) pin the bounded step.  Each case runs the
+teacher problem of core_support (perturbed start, kinematic plant,
 lemniscate) and checks q, x, the observers x_hat (2, 3), sums over the
 steps of qdot . [1, 2, 3], potentials, cond, estimated errors, weight norms,
 damped, velocity_scaled and kp, and two checksums of the final weights.
@@ -18,10 +21,12 @@ from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 
 CASES = {
-    'region': ('region', {}),
-    'tracking': ('tracking', {}),
+    'region': ('region', dict(weight_step='euler')),
+    'tracking': ('tracking', dict(weight_step='euler')),
     'region_damped_scaled': ('region', dict(damping_sigma_threshold=5.0,
-                                            max_joint_velocity=0.05)),
+                                            max_joint_velocity=0.05, weight_step='euler')),
+    'region_bounded': ('region', dict(weight_step='bounded', weight_rate_limit=1.0)),
+    'tracking_bounded': ('tracking', dict(weight_step='bounded', alpha_tracking_output=50.0)),
 }
 
 REFERENCE = {
@@ -48,6 +53,22 @@ REFERENCE = {
         0.00126152094572399, 0.003122336282520704, 10.90729079487213, 4341376.996998141,
         11925.224846058072, 0.35973411771044517, 5901.14346330231, 200.0, 200.0, 1745.255,
         0.5047148188046524, 13.14583894463383,
+    ],
+    'region_bounded': [
+        0.3171081491196404, -0.7438883574825113, 0.9781446947676427, -0.03885037453503415,
+        -0.0013539053990673877, -0.010716172451956869, -0.03552721391366913,
+        0.0010323200121308967, -0.008619844555040284, -0.03556042410225099,
+        0.0010459105593389568, -0.007601433067067926, 31.88275922877303, 20172.599102618267,
+        652.8583358578568, -0.6067504462830294, 6844.14863274986, 0.0, 0.0, 1745.255,
+        -1.738450608232838, 11.346841065093837,
+    ],
+    'tracking_bounded': [
+        0.32611342475456895, -0.7360072484425741, 0.9725303453980271, -0.040174665064181075,
+        -0.0033266858820317855, -0.013705376984477791, -0.010544872282935967,
+        0.0033644320522785314, -0.009412703573749657, -0.01283164480333597,
+        0.005071246872219421, 0.007788027791750406, 35.84498203175173, 0.09140719621133825,
+        742.3778006000489, -4.63888687053803, 6869.293437555479, 0.0, 0.0, 2000.0,
+        -1.3535351839721914, 12.00308632909178,
     ],
 }
 

@@ -35,6 +35,11 @@ def flipped_laws(monkeypatch):
                         lambda W, Wo, zp, dz, qd, e, a, b: inp(W, Wo, zp, dz, qd, -e, a, b))
     monkeypatch.setattr(update_laws, '_output_step',
                         lambda Wo, z, dz, u, qd, e, a, b: out(Wo, z, dz, u, qd, -e, a, b))
+    b_inp, b_out = update_laws._bounded_input_step, update_laws._bounded_output_step
+    monkeypatch.setattr(update_laws, '_bounded_input_step',
+                        lambda W, Wo, zp, dz, qd, e, *k: b_inp(W, Wo, zp, dz, qd, -e, *k))
+    monkeypatch.setattr(update_laws, '_bounded_output_step',
+                        lambda Wo, z, dz, u, qd, e, *k: b_out(Wo, z, dz, u, qd, -e, *k))
 
 
 def _print(name, r):

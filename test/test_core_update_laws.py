@@ -12,7 +12,8 @@ import pytest
 
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.network import ColumnNetworks
-from dlc_ros.core.update_laws import euler_step, input_layer_rate, weight_rates
+from dlc_ros.core.update_laws import (
+    bounded_array_step, bounded_step, euler_step, input_layer_rate, weight_rates)
 
 NO_LEAK = ControllerConfig(beta_module_input=0.0, beta_module_output=0.0,
                            beta_tracking_input=0.0, beta_tracking_output=0.0)
@@ -107,3 +108,122 @@ def test_fused_euler_step_equals_weights_plus_gain_times_rates(modules):
     for i, (w, r, w_new) in enumerate(zip(net.arrays(), rates, new)):
         expected = w if i in frozen else w + 0.01 * r
         np.testing.assert_allclose(w_new, expected, rtol=1e-12, atol=1e-15)
+
+
+# --------------------------------------------------------------- bounded step (eqB1-eqB3)
+ERRORS_M = np.logspace(-6, 0, 7)                     # 1 um .. 1 m
+GAINS = (1e-2, 1.0, 1e2, 1e4)
+
+
+def _all_gains(alpha, beta, **extra):
+    names = ('module_input', 'module_output', 'tracking_input', 'tracking_output')
+    values = {f'alpha_{n}': alpha for n in names}
+    values.update({f'beta_{n}': beta for n in names})
+    return ControllerConfig(**values, **extra)
+
+
+def _error_terms(size, direction):
+    """Return (module errors, tracking error) of norm ``size``; region-shaped if huge."""
+    e = size * direction / np.linalg.norm(direction)
+    return np.stack([e, -0.5 * e]), e
+
+
+@pytest.mark.parametrize('variant', ['tracking', 'region'])
+def test_bounded_step_leakage_never_flips_a_sign(variant):
+    """With qdot = 0 every gradient term G vanishes: the step is the leakage alone."""
+    from dlc_ros.core.error_functions import region_error
+    net, q, _, _, _ = _setup(5)
+    cache = net.forward(q)
+    qdot = np.zeros(3)
+    before = net.arrays()
+    flipped_by_euler = 0
+    for size in ERRORS_M:
+        dx = size * np.array([0.6, -0.48, 0.64])
+        e = dx if variant == 'tracking' else region_error(dx, 0.001, 2)
+        e_mod, E = np.stack([e, 0.5 * e]), e
+        for alpha in GAINS:
+            for beta in (0.0, 1e-3, 1.0, 1e4):
+                cfg = _all_gains(alpha, beta)
+                new = bounded_step(net, cache, qdot, e_mod, E, cfg, 0.01)
+                for w, w_new in zip(before, new):
+                    assert np.all(np.isfinite(w_new))
+                    assert np.all(np.sign(w_new) == np.sign(w)), (size, alpha, beta)
+                    assert np.linalg.norm(w_new) <= np.linalg.norm(w) * (1 + 1e-12)
+                euler = euler_step(net, cache, qdot, e_mod, E, cfg, 0.01)
+                flipped_by_euler += any(np.any(np.sign(a) == -np.sign(w)) and np.any(w)
+                                        for a, w in zip(euler, before))
+    assert flipped_by_euler > 0       # the Euler step does flip signs in this grid
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_bounded_step_moves_each_layer_less_than_gain_times_limit(seed):
+    """||W+ - W||_F < gain nu, so ||W+||_F < ||W||_F + gain nu (bounded_step docstring)."""
+    net, q, qdot, _, _ = _setup(seed)
+    rng = np.random.default_rng(seed)
+    cache = net.forward(q)
+    before = net.arrays()
+    for size in ERRORS_M:
+        e_mod, E = _error_terms(size, rng.normal(size=3))
+        for alpha in GAINS:
+            for beta in (0.0, 1e-3, 1.0, 1e4):
+                for nu in (1e-3, 1.0, 100.0):
+                    gain = 0.01
+                    cfg = _all_gains(alpha, beta, weight_rate_limit=nu)
+                    new = bounded_step(net, cache, 10 * qdot, e_mod, 1e4 * E, cfg, gain)
+                    for w, w_new in zip(before, new):
+                        assert np.all(np.isfinite(w_new))
+                        step = np.linalg.norm(w_new - w)
+                        assert step < gain * nu * (1 + 1e-9), (size, alpha, beta, nu)
+                        assert np.linalg.norm(w_new) < np.linalg.norm(w) + gain * nu * (1 + 1e-9)
+
+
+def test_bounded_step_equals_euler_to_first_order():
+    net, q, qdot, e_mod, E = _setup(6)
+    cache = net.forward(q)
+    cfg = _all_gains(1.0, 0.5)
+    for gain in (1e-3, 1e-5):
+        eu = euler_step(net, cache, qdot, 1e-3 * e_mod, 1e-3 * E, cfg, gain)
+        bo = bounded_step(net, cache, qdot, 1e-3 * e_mod, 1e-3 * E, cfg, gain)
+        for w, a, b in zip(net.arrays(), eu, bo):
+            assert np.linalg.norm(b - a) < 1e-3 * np.linalg.norm(a - w)
+
+
+def test_bounded_step_integrates_the_leakage_exactly():
+    """With G = 0 (qdot = 0): W+ = exp(-g a b |e| / m) W, m = 1 + a b |e| |W| / nu (eqB2, eqB3)."""
+    net, q, _, e_mod, E = _setup(7)
+    cache = net.forward(q)
+    cfg = _all_gains(3.0, 0.7, weight_rate_limit=5.0)
+    gain = 0.02
+    new = bounded_step(net, cache, np.zeros(3), e_mod, E, cfg, gain)
+    n = net.num_layers
+    errors = list(e_mod) + [E, E]
+    for w, w_new, e in zip([net.W[0], net.W[1], net.W[n - 2], net.W[n - 1]],
+                           [new[0], new[1], new[n - 2], new[n - 1]], errors):
+        leak = 3.0 * 0.7 * np.linalg.norm(e)
+        m = 1.0 + leak * np.linalg.norm(w) / 5.0
+        np.testing.assert_allclose(w_new, np.exp(-gain * leak / m) * w, rtol=1e-12)
+
+
+@pytest.mark.parametrize('modules', [True, False])
+def test_bounded_step_keeps_frozen_and_error_free_arrays(modules):
+    net, q, qdot, e_mod, E = _setup(8)
+    cache = net.forward(q)
+    e_mod[1] = 0.0
+    new = bounded_step(net, cache, qdot, e_mod, E, ControllerConfig(), 0.01, modules)
+    n = net.num_layers
+    assert new[1] is net.W[1] and new[n + 1] is net.Wo[1]       # zero error: unchanged
+    assert (new[0] is net.W[0]) == (not modules)
+    assert new[n - 1] is not net.W[n - 1]
+
+
+def test_bounded_array_step_bound_and_exact_leakage():
+    rng = np.random.default_rng(9)
+    W = rng.normal(size=(3, 4, 5))
+    for scale in (1e-6, 1.0, 1e6):
+        G = scale * rng.normal(size=W.shape)
+        for leak in (0.0, 1e-3, 1e6):
+            new = bounded_array_step(W, G, leak, 0.01, 2.0)
+            assert np.linalg.norm(new - W) < 0.01 * 2.0
+    new = bounded_array_step(W, np.zeros_like(W), 4.0, 0.01, 2.0)
+    m = 1.0 + 4.0 * np.linalg.norm(W) / 2.0
+    np.testing.assert_allclose(new, np.exp(-0.04 / m) * W, rtol=1e-12)

@@ -22,6 +22,8 @@ import dataclasses
 import math
 import numbers
 
+from dlc_ros.core.update_laws import WEIGHT_STEPS
+
 VARIANTS = ('region', 'tracking')
 ETA_MODES = ('per_step', 'per_second')
 
@@ -68,6 +70,15 @@ PARAMETER_SPECS = (
     _p('max_step_dt', 'double', 0.05,
        'longest dt integrated by the update laws; longer steps are clamped with a WARN, s',
        1e-5, 10.0),
+    _p('weight_step', 'string', 'bounded',
+       'discrete step of the update laws: bounded (exact leakage factor in (0, 1], '
+       'normalised rate, |W+ - W| < step gain * weight_rate_limit; update_laws.bounded_step) '
+       'or euler (explicit Euler, the leakage factor 1 - g alpha beta |e| can turn negative)',
+       choices=WEIGHT_STEPS),
+    _p('weight_rate_limit', 'double', 100.0,
+       'nu of the bounded step: the rate alpha f(W) of a layer is divided by '
+       '1 + alpha (|G| + beta |e| |W|) / nu, so its Frobenius norm stays below nu '
+       '(per unit of learning time, see eta_mode)', 1e-9, 1e12),
     _p('alpha_module_input', 'double', 1.0, 'alpha_l of eq9 (module input weights)',
        0.0, 1e6),
     _p('alpha_module_output', 'double', 1.0, 'alpha^o_l of eq10 (module output heads)',
@@ -129,6 +140,8 @@ class ControllerConfig:
     eta_mode: str = 'per_step'
     control_period: float = 0.002
     max_step_dt: float = 0.05
+    weight_step: str = 'bounded'
+    weight_rate_limit: float = 100.0
     alpha_module_input: float = 1.0
     alpha_module_output: float = 1.0
     alpha_tracking_input: float = 1.0

@@ -11,9 +11,11 @@ pre-update weights):
    command finiteness and ``command_norm_limit`` check, whole-vector
    velocity scaling to ``max_joint_velocity``;
 4. observers eq1 / eq1a advanced to the new measurement x (observers.py);
-5. update laws eq9, eq10, eq25, eq261 (or the a-variants) integrated by
-   explicit Euler, W += dt_l g alpha f(W) with dt_l = min(dt, max_step_dt)
-   and g = eta / control_period (eta_mode per_step) or eta (per_second);
+5. update laws eq9, eq10, eq25, eq261 (or the a-variants) integrated over
+   the learning time dt_l g, dt_l = min(dt, max_step_dt) and g = eta /
+   control_period (eta_mode per_step) or eta (per_second), by the
+   ``weight_step``: bounded (update_laws.bounded_step, eqB1-eqB3) or
+   explicit Euler, W += dt_l g alpha f(W);
    a non-finite or over-limit result is rejected and the old weights kept.
 
 Nothing is committed on ERROR: weights and observers stay as they were and
@@ -35,7 +37,7 @@ from dlc_ros.core.network import ColumnNetworks
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.safety import (condition_number, damped_pinv, input_problem,
                                  scale_to_velocity_limit, step_inputs)
-from dlc_ros.core.update_laws import euler_step
+from dlc_ros.core.update_laws import bounded_step, euler_step
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 OK, WARN, ERROR = 'OK', 'WARN', 'ERROR'
@@ -237,7 +239,7 @@ class DeepJacobianController:
             E_hat = np.array([r[0] for r in rows]).reshape(e_hat.shape)
             pots = np.array([r[1] for r in rows] + [P_track])
 
-        # Update laws (eq9-eq261 or eq9a-eq261a), explicit Euler.
+        # Update laws (eq9-eq261 or eq9a-eq261a), bounded or Euler step.
         reasons = []
         dt_learn = dt
         if dt > c.max_step_dt:
@@ -263,9 +265,11 @@ class DeepJacobianController:
         """Integrate the update laws one step; return a reason if rejected."""
         c, net = self.config, self.network
         gain = dt * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
-        new = euler_step(net, cache, qdot, E_hat, E, c, gain, c.estimated_error_learning)
+        old_norms = old_norms.tolist()
+        step = bounded_step if c.weight_step == 'bounded' else euler_step    # weight_step
+        new = step(net, cache, qdot, E_hat, E, c, gain, c.estimated_error_learning, old_norms)
         norms = [v if w is w_old else math.sqrt(np.vdot(w, w))
-                 for w, w_old, v in zip(new, net.arrays(), old_norms.tolist())]
+                 for w, w_old, v in zip(new, net.arrays(), old_norms)]
         if not all(map(math.isfinite, norms)):
             return 'weight update produced non-finite values (rejected, weights kept)'
         bad = _over_limit(norms, c.weight_norm_limit, net._names)

@@ -22,11 +22,19 @@ Lyapunov derivative (eq122 with eq71, eq231).
 
 Shapes, stacked over the m columns: W (m, h_l, h_{l-1}), output (m, p, h_l),
 z_prev (m, h_{l-1}) or q (m,) for l = 1, z, dz, u (m, h_l), qdot (m,).
+
+Two discrete steps integrate these laws over one control step (selected by
+``weight_step``, see :data:`WEIGHT_STEPS`): :func:`euler_step` (explicit
+Euler, the paper's reading) and :func:`bounded_step` (exact leakage,
+normalised rate; its docstring has the derivation).
 """
 
 import math
 
 import numpy as np
+
+#: Discrete weight steps: ``euler`` (explicit Euler) and ``bounded`` (bounded_step).
+WEIGHT_STEPS = ('euler', 'bounded')
 
 
 def input_layer_rate(W, W_out, z_prev, dz, qdot, e, alpha, beta):
@@ -103,9 +111,11 @@ def _output_step(W_out, z, dz, u, qdot, e, c_grad, c_leak):
 
 
 def euler_step(net, cache, qdot, module_errors, tracking_error_term, gains, gain,
-               modules=True):
+               modules=True, weight_norms=None):
     """
     Return the weights after one explicit Euler step W + gain * rate (new arrays).
+
+    weight_norms is accepted for the same call as bounded_step and unused.
 
     Equal to ``[w + gain * r for w, r in zip(net.arrays(), weight_rates(...))]``
     but fused (fewer passes over the weights).  Arrays that do not change
@@ -131,3 +141,153 @@ def euler_step(net, cache, qdot, module_errors, tracking_error_term, gains, gain
     new_W[n - 1] = _output_step(net.W[n - 1], cache.z[n - 1], cache.dz[n - 1],
                                 cache.u[n - 1], qdot, E, ao, ao * g.beta_tracking_output)
     return new_W + new_Wo
+
+
+def _bounded_input_step(W, W_out, z_prev, dz, qdot, e, c_grad, c_leak, limit, w_norm):
+    """
+    Return the bounded step of eq9 / eq25, G_k = d_k z_k^T with d_k = Phi'^T W_out^T e.
+
+    ||G||_F is taken as ||d||_F ||z||_F (>= the exact root of sum_k |d_k|^2
+    |z_k|^2), which keeps the bound of bounded_step at two dot products;
+    c_grad = gain alpha, c_leak = gain alpha beta, limit = gain nu,
+    w_norm = ||W||_F.
+    """
+    e_norm = math.sqrt(e @ e)
+    if e_norm == 0.0:
+        return W
+    d = dz * (e @ W_out)
+    d *= qdot[:, None]
+    c_leak *= e_norm
+    m = 1.0 + (c_grad * math.sqrt(np.vdot(d, d) * np.vdot(z_prev, z_prev))
+               + c_leak * w_norm) / limit                            # eqB2
+    k = c_leak / m
+    lam = math.exp(-k)                                               # eqB3
+    d *= (-math.expm1(-k) / k if k > 0.0 else 1.0) * c_grad / m
+    out = W * lam
+    out += d[:, :, None] * (z_prev[None, None, :] if z_prev.ndim == 1 else z_prev[:, None, :])
+    return out
+
+
+def _bounded_output_step(W_out, z, dz, u, qdot, e, c_grad, c_leak, limit, w_norm):
+    """Return the bounded step of eq10 / eq261, G_k = e v_k^T, ||G||_F = |e| ||v||_F."""
+    e_norm = math.sqrt(e @ e)
+    if e_norm == 0.0:
+        return W_out
+    v = z - dz * u
+    v *= qdot[:, None]
+    c_leak *= e_norm
+    m = 1.0 + (c_grad * e_norm * math.sqrt(np.vdot(v, v)) + c_leak * w_norm) / limit
+    k = c_leak / m
+    lam = math.exp(-k)
+    out = W_out * lam
+    out += ((-math.expm1(-k) / k if k > 0.0 else 1.0) * c_grad / m * e)[None, :, None] \
+        * v[:, None, :]
+    return out
+
+
+def bounded_step(net, cache, qdot, module_errors, tracking_error_term, gains, gain,
+                 modules=True, weight_norms=None):
+    r"""
+    Return the weights after one bounded step (new arrays); same call as euler_step.
+
+    Every law eq9, eq10, eq25, eq261 (and eq9a, eq10a, eq25a, eq261a) is,
+    per layer (all m columns stacked), in learning time s (one control
+    step advances s by g = ``gain`` = dt eta / T_s or dt eta, see eta_mode):
+
+    .. math::
+
+        dW/ds = \alpha G - \alpha\beta\|e\| W                          \quad (eqB1)
+
+    G the gradient term (eq9/eq25: Phi'^T W_out^T e z^T, eq10/eq261:
+    e (Phi - Phi' u)^T), e the error of the law.  Explicit Euler,
+    W+ = (1 - g a b |e|) W + g a G, breaks for large g a |e|: the leakage
+    factor turns negative and flips the sign of every weight once
+    g a b |e| > 1, and the gradient step grows without bound with the error
+    and the gain (the region error of eq17 grows like dx^3 / b^2).
+
+    1. Normalisation.  Like a normalised adaptive law, which divides the
+       adaptation rate by a signal m >= 1 growing with the regressor, both
+       terms of eqB1 are divided by one scalar per layer
+
+       .. math::
+
+           m = 1 + \alpha(\|G\|_F + \beta\|e\|\,\|W\|_F)/\nu           \quad (eqB2)
+
+       (nu = ``weight_rate_limit``).  The direction of eqB1 is kept; m ~ 1
+       while alpha |G| and alpha beta |e| |W| are << nu, so small errors see
+       the paper's law unchanged; by the triangle inequality
+       ||eqB1 / m||_F < nu for every error and gain.
+    2. Exact leakage.  With e, G and m frozen over the step, eqB1 / m is
+       linear in W, dW/ds = alpha G / m - kappa W with kappa = a b |e| / m;
+       its exact solution over s in [0, g] (exponential Euler) is
+
+       .. math::
+
+           W^+ = \lambda W + \varphi\, g\alpha G / m,\quad
+           \lambda = e^{-g\kappa} \in (0, 1],\quad
+           \varphi = (1 - \lambda) / (g\kappa) \in (0, 1]              \quad (eqB3)
+
+       so the leakage scales W by a factor in (0, 1] and never flips a
+       sign.  To first order in g, eqB3 is the Euler step.
+
+    Bounds (per layer, any error, any alpha >= 0, beta >= 0):
+    ||W+ - W||_F <= (1 - lam) ||W|| + phi g a ||G|| / m
+    <= g a (||G|| + b |e| ||W||) / m < g nu, hence
+    **||W+||_F < ||W||_F + gain * weight_rate_limit**.  For beta |e| > 0,
+    W+ = lam W + (1 - lam) W* with W* = G / (beta |e|) (the rest point of
+    eqB1), so also ||W+||_F <= max(||W||_F, ||W*||_F).
+    weight_norms: the Frobenius norms of ``net.arrays()`` if the caller has
+    them (the controller's divergence guard does), else computed here.
+    Unchanged arrays (zero error, modules=False, gain 0) are returned as
+    the same objects.
+    """
+    g = gains
+    n = net.num_layers
+    new_W = list(net.W)
+    new_Wo = list(net.Wo)
+    if gain <= 0.0:
+        return new_W + new_Wo
+    limit = gain * g.weight_rate_limit
+    norms = weight_norms if weight_norms is not None else \
+        [math.sqrt(np.vdot(a, a)) for a in net.arrays()]
+    if modules:
+        ai, ao = gain * g.alpha_module_input, gain * g.alpha_module_output
+        for i in range(n - 2):
+            e = module_errors[i]
+            new_W[i] = _bounded_input_step(net.W[i], net.Wo[i], cache.z[i], cache.dz[i + 1],
+                                           qdot, e, ai, ai * g.beta_module_input, limit,
+                                           norms[i])
+            new_Wo[i] = _bounded_output_step(net.Wo[i], cache.z[i + 1], cache.dz[i + 1],
+                                             cache.u[i + 1], qdot, e, ao,
+                                             ao * g.beta_module_output, limit, norms[n + i])
+    E = tracking_error_term
+    ai, ao = gain * g.alpha_tracking_input, gain * g.alpha_tracking_output
+    new_W[n - 2] = _bounded_input_step(net.W[n - 2], net.W[n - 1], cache.z[n - 2],
+                                       cache.dz[n - 1], qdot, E, ai,
+                                       ai * g.beta_tracking_input, limit, norms[n - 2])
+    new_W[n - 1] = _bounded_output_step(net.W[n - 1], cache.z[n - 1], cache.dz[n - 1],
+                                        cache.u[n - 1], qdot, E, ao,
+                                        ao * g.beta_tracking_output, limit, norms[n - 1])
+    return new_W + new_Wo
+
+
+def bounded_array_step(W, grad_rate, leak_rate, gain, nu):
+    """
+    Return one bounded step (eqB2, eqB3) of dW/ds = grad_rate - leak_rate W.
+
+    For a law given as arrays (e.g. A5's back-propagated layers): grad_rate
+    = alpha G (shape of W), leak_rate = alpha beta |e| >= 0, gain = the step's
+    learning time g, nu = weight_rate_limit.  Same bounds as bounded_step.
+    """
+    if gain <= 0.0:
+        return W
+    m = 1.0 + (math.sqrt(np.vdot(grad_rate, grad_rate))
+               + leak_rate * math.sqrt(np.vdot(W, W))) / nu
+    k = gain * leak_rate / m
+    lam = math.exp(-k)
+    phi = -math.expm1(-k) / k if k > 0.0 else 1.0
+    return lam * W + (phi * gain / m) * grad_rate
+
+
+#: weight_step value -> step function (same signature).
+STEP_FUNCTIONS = {'euler': euler_step, 'bounded': bounded_step}

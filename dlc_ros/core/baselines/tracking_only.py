@@ -23,7 +23,9 @@ eq25/eq261 vs eq25a/eq261a):
 
 Gains: alpha_tracking_input / beta_tracking_input for every layer below
 the output, alpha_tracking_output / beta_tracking_output for it, all
-scaled by eta as in the core (``eta_mode``).  Control law eq16 / eq16a.
+scaled by eta as in the core (``eta_mode``) and integrated by the same
+``weight_step`` (Euler or update_laws.bounded_array_step, eqB2-eqB3).
+Control law eq16 / eq16a.
 The estimated-error heads Wo stay in the network (so weights files of the
 deep controller load) but are unused.
 """
@@ -33,7 +35,7 @@ import numpy as np
 from dlc_ros.core.baselines.base import BaselineController
 from dlc_ros.core.control_law import control_command, error_terms
 from dlc_ros.core.network import ColumnNetworks
-from dlc_ros.core.update_laws import input_layer_rate, output_layer_rate
+from dlc_ros.core.update_laws import bounded_array_step, input_layer_rate, output_layer_rate
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 
@@ -94,19 +96,24 @@ class TrackingOnlyDeepController(BaselineController):
         c, net, cache, E = self.config, self.network, self._cache, self._E
         n = net.num_layers
         W = net.W
-        rates = [None] * n
-        rates[n - 1] = output_layer_rate(W[n - 1], cache.z[n - 1], cache.dz[n - 1],
-                                         cache.u[n - 1], qdot, E, c.alpha_tracking_output,
-                                         c.beta_tracking_output)
-        rates[n - 2] = input_layer_rate(W[n - 2], W[n - 1], cache.z[n - 2], cache.dz[n - 1],
-                                        qdot, E, c.alpha_tracking_input, c.beta_tracking_input)
-        leak = c.beta_tracking_input * np.sqrt(np.dot(E, E))
+        e_norm = float(np.sqrt(np.dot(E, E)))
+        # (alpha G, alpha beta |E|) of every layer: the rate is alpha G - alpha beta |E| W.
+        laws = [None] * n
+        laws[n - 1] = (output_layer_rate(W[n - 1], cache.z[n - 1], cache.dz[n - 1],
+                                         cache.u[n - 1], qdot, E, c.alpha_tracking_output, 0.0),
+                       c.alpha_tracking_output * c.beta_tracking_output * e_norm)
+        leak = c.alpha_tracking_input * c.beta_tracking_input * e_norm
+        laws[n - 2] = (input_layer_rate(W[n - 2], W[n - 1], cache.z[n - 2], cache.dz[n - 1],
+                                        qdot, E, c.alpha_tracking_input, 0.0), leak)
         delta = cache.dz[n - 1] * qdot[:, None] * np.matmul(E, W[n - 1])     # (m, h_{n-1})
         for i in range(n - 3, -1, -1):                 # weight W[i] feeds u[i + 1]
             delta = cache.dz[i + 1] * np.einsum('kab,ka->kb', W[i + 1], delta)
             z_prev = cache.z[i]
             grad = (delta[:, :, None] * (z_prev[None, None, :] if z_prev.ndim == 1
                                          else z_prev[:, None, :]))
-            rates[i] = c.alpha_tracking_input * (grad - leak * W[i])
+            laws[i] = (c.alpha_tracking_input * grad, leak)
         gain = dt * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
-        return [w + gain * r for w, r in zip(W, rates)]
+        if c.weight_step == 'bounded':                 # same weight_step as the deep controller
+            return [bounded_array_step(w, g, k, gain, c.weight_rate_limit)
+                    for w, (g, k) in zip(W, laws)]
+        return [w + gain * (g - k * w) for w, (g, k) in zip(W, laws)]
