@@ -31,6 +31,7 @@ dlc_controller:
     kp_initial: 0.01
     kp_final: 10.0
     kp_ramp_duration: 20.0
+    kp_ramp_start_time: 0.0
     ks: 0.001
     ksl: 0.001
     region_bound: 0.001

@@ -94,6 +94,10 @@ PARAMETER_SPECS = (
     _p('kp_final', 'double', 10.0, 'k_T: k_p = k_pl after kp_ramp_duration, 1/s', 1e-9, 1e4),
     _p('kp_ramp_duration', 'double', 20.0,
        'T of the cubic k_p ramp from kp_initial to kp_final, s', 1e-6, 1e6),
+    _p('kp_ramp_start_time', 'double', 0.0,
+       'time on the trajectory clock at which the k_p ramp starts (k_p = kp_initial '
+       'before); the experiment sets it to the lemniscate start (kp_ramp_start), s',
+       0.0, 1e6),
     _p('ks', 'double', 0.001, 'k_s of eq16/eq16a (saturation / sign term), m/s', 0.0, 10.0),
     _p('ksl', 'double', 0.001, 'k_sl of eq1/eq1a (observer saturation / sign term), m/s',
        0.0, 10.0),
@@ -153,6 +157,7 @@ class ControllerConfig:
     kp_initial: float = 0.01
     kp_final: float = 10.0
     kp_ramp_duration: float = 20.0
+    kp_ramp_start_time: float = 0.0
     ks: float = 0.001
     ksl: float = 0.001
     region_bound: float = 0.001

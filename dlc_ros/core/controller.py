@@ -204,7 +204,7 @@ class DeepJacobianController:
         # Control (eq16 / eq16a) from the current weights.
         cache = net.forward(q)
         J = cache.jacobian
-        kp = kp_ramp(t, c.kp_initial, c.kp_final, c.kp_ramp_duration)
+        kp = kp_ramp(t - c.kp_ramp_start_time, c.kp_initial, c.kp_final, c.kp_ramp_duration)
         dx = x - x_d
         if c.variant == 'tracking':
             E, S, P_track = dx, sign(dx), tracking_potential(dx)

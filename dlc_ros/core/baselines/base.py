@@ -126,7 +126,7 @@ class BaselineController:
         if not all_finite(J):
             return self._error('non-finite Jacobian estimate',
                                latch=not self.jacobian_is_input)
-        kp = kp_ramp(t, c.kp_initial, c.kp_final, c.kp_ramp_duration)
+        kp = kp_ramp(t - c.kp_ramp_start_time, c.kp_initial, c.kp_final, c.kp_ramp_duration)
         dx = x - x_d
         J_pinv, sv, damped = damped_pinv(J, c.damping_sigma_threshold, c.damping_max)
         qdot_cmd = self._command(J, J_pinv, x_d, xdot_d, dx, kp)
