@@ -5,7 +5,7 @@ from core_support import closed_loop
 import numpy as np
 import pytest
 
-from dlc_ros.core.baselines import AdaptiveJacobianController
+from dlc_ros.core.baselines.adaptive_jacobian import AdaptiveJacobianController
 from dlc_ros.core.baselines.dh_regressor import length_parameters
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.robots import ur5e
@@ -27,8 +27,8 @@ def wrong_lengths(seed=0, error=0.3):
 class FlippedSign(AdaptiveJacobianController):
     """The same controller with the adaptation sign reversed (must fail)."""
 
-    def _learn(self, *args):
-        new = super()._learn(*args)[0]
+    def learn(self, s):
+        new = super().learn(s)[0]
         return [2.0 * self.theta - new]
 
 
@@ -39,8 +39,8 @@ def lyapunov(out, thetas):
 
 
 def run(cls, learning=True, laps=4):
-    ctrl = cls(ur5e.TABLE, WRISTS, ControllerConfig.tracking(), initial_theta=wrong_lengths(),
-               adaptation_gain=GAIN)
+    ctrl = cls(ControllerConfig.tracking(), dh_table=ur5e.TABLE, fixed_angles=WRISTS,
+               initial_theta=wrong_lengths(), adaptation_gain=GAIN)
     ctrl.learning_enabled = learning
     rec = Recorder(ctrl, 'theta')
     return closed_loop(rec, ur5e_jacobian, laps=laps, period=4.0), rec.history, ctrl
@@ -72,4 +72,5 @@ def test_lyapunov_function_does_not_increase_and_flipped_sign_makes_it_grow():
 
 def test_gain_must_be_positive():
     with pytest.raises(ValueError, match='adaptation_gain'):
-        AdaptiveJacobianController(ur5e.TABLE, WRISTS, adaptation_gain=-1.0)
+        AdaptiveJacobianController(dh_table=ur5e.TABLE, fixed_angles=WRISTS,
+                                   adaptation_gain=-1.0)

@@ -5,7 +5,8 @@ from core_support import closed_loop, Q0
 import numpy as np
 import pytest
 
-from dlc_ros.core.baselines import make_baseline, SecantJacobianController
+from dlc_ros.core.baselines import make_baseline
+from dlc_ros.core.baselines.secant_estimation import SecantJacobianController
 from dlc_ros.core.config import ControllerConfig
 
 

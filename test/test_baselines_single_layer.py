@@ -5,7 +5,7 @@ from core_support import closed_loop
 import numpy as np
 import pytest
 
-from dlc_ros.core.baselines import SingleLayerController
+from dlc_ros.core.baselines.single_layer import SingleLayerController
 from dlc_ros.core.config import ControllerConfig
 
 

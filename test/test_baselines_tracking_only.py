@@ -3,8 +3,9 @@
 from core_support import closed_loop, perturbed_weights, Q0, teacher_network
 import numpy as np
 
-from dlc_ros.core.baselines import TrackingOnlyDeepController
+from dlc_ros.core.baselines.tracking_only import TrackingOnlyDeepController
 from dlc_ros.core.config import ControllerConfig
+from dlc_ros.core.pipeline import Step
 
 
 def test_lower_layer_rates_are_the_gradient_of_e_j_qdot():
@@ -16,10 +17,10 @@ def test_lower_layer_rates_are_the_gradient_of_e_j_qdot():
     net = ctrl.network
     rng = np.random.default_rng(4)
     q, qdot, E = Q0, rng.normal(size=3), rng.normal(size=3)
-    ctrl._cache = net.forward(q)
-    ctrl._E = E
-    dt = 1e-3
-    new = ctrl._learn(q, qdot, None, E, None, dt)
+    s = Step()
+    s.cache, s.E, s.qdot, s.dt_learn = net.forward(q), E, qdot, 1e-3
+    dt = s.dt_learn
+    new = ctrl.learn(s)
 
     def f(weights):
         saved = net.W

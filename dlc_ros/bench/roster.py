@@ -13,6 +13,9 @@ Every learning controller starts from knowledge of the home region only:
   (seeded signs) -- the structure is known, the lengths are not;
 - A0 known Jacobian: the simulator's ground truth at every step (ceiling).
 
+The same rules place any other registered controller (dlc_ros.core.registry)
+in the table: pre-trained weights if it has weights files, the true Jacobian
+at start if it needs an initial one, the ground truth if it needs that.
 All use the experiment's tracking settings (config/tracking.yaml with
 config/experiment_tracking.yaml on top, read by tools.experiment_config, the
 loader of ``experiment``) except deep_region, which uses the experiment's
@@ -23,16 +26,12 @@ gains it ran with.
 import numpy as np
 
 from dlc_ros.bench.pretrained import DEFAULTS, home_dataset, pretrained_weights
-from dlc_ros.core.baselines import make_baseline
+from dlc_ros.core import registry
 from dlc_ros.core.baselines.dh_regressor import length_parameters
 from dlc_ros.core.controller import DeepJacobianController
+from dlc_ros.core.pipeline import WEIGHTS_FILE
 from dlc_ros.robots import ur5e as kin
 from dlc_ros.tools import experiment_config
-
-#: Table order.
-NAMES = ('deep_region', 'deep_tracking', 'A0_known_jacobian', 'A1_frozen_network',
-         'A2_adaptive_jacobian', 'A3_single_layer', 'A4_broyden', 'A4_rls',
-         'A5_tracking_only')
 
 #: Relative error of A2's initial link lengths.
 LENGTH_ERROR = 0.3
@@ -44,6 +43,14 @@ def wrong_lengths(table=kin.TABLE, seed=0, error=LENGTH_ERROR):
     rng = np.random.default_rng(seed)
     return theta * (1.0 + error * rng.choice([-1.0, 1.0], theta.size))
 
+
+def _labels():
+    """Return {benchmark label: registered name} of every controller but ``deep``."""
+    return {i.label: i.name for i in registry.controllers() if i.name != 'deep'}
+
+
+#: Table order: the paper's two variants, then every registered baseline.
+NAMES = ('deep_region', 'deep_tracking') + tuple(_labels())
 
 #: Controllers built on the deep network (``deep_overrides`` apply to them).
 DEEP = ('deep_region', 'deep_tracking', 'A1_frozen_network', 'A5_tracking_only')
@@ -59,44 +66,46 @@ def configs(deep_overrides=None):
     return region, tracking
 
 
+def _fit_single_layer(ctrl, seed):
+    ds = home_dataset(DEFAULTS['samples'], DEFAULTS['spread'], DEFAULTS['qdot_std'], seed)
+    ctrl.fit(ds.q, ds.qdot, ds.xdot)
+
+
+#: Extra prior of a baseline beyond what its needs and capabilities give (module doc).
+_KWARGS = {'A2_adaptive_jacobian': lambda seed: {'initial_theta': wrong_lengths(seed=seed)}}
+_PRIOR = {'A3_single_layer': _fit_single_layer}
+
+
 def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=None, seed=0):
     """
     Return controller ``name`` (one of NAMES) for the major joints.
 
-    true_jacobian() -> (3, 3): the plant's true Jacobian now (only A0 uses
-    it); start_q (6,): the start configuration (A4's initial estimate);
-    deep_overrides: ControllerConfig settings changed for the DEEP ones
-    (e.g. a sensitivity study of eta or beta); seed: the prior's seed (the
-    pre-training samples and training order of DEEP and A3, A2's length
-    error signs); 0 is the default prior.
+    true_jacobian() -> (3, 3): the plant's true Jacobian now (given to the
+    controllers that need it); start_q (6,): the start configuration (the
+    initial Jacobian of those that need one, the fixed wrist angles of the
+    kinematic structure); deep_overrides: ControllerConfig settings changed
+    for the DEEP ones (e.g. a sensitivity study of eta or beta); seed: the
+    prior's seed (the pre-training samples and training order of the
+    weights-file controllers and A3, A2's length error signs); 0 is the
+    default prior.
     """
-    region, tracking = configs(deep_overrides if name in DEEP else None)
-    if name in DEEP:
-        weights = pretrained_weights(tracking, log=log, seed=seed)
-    if name == 'deep_region':
-        ctrl = DeepJacobianController(region)
-        ctrl.load(weights)
-    elif name == 'deep_tracking':
-        ctrl = DeepJacobianController(tracking)
-        ctrl.load(weights)
-    elif name == 'A0_known_jacobian':
-        ctrl = make_baseline('known_jacobian', tracking,
-                             jacobian_fn=lambda q: true_jacobian())
-    elif name == 'A1_frozen_network':
-        ctrl = make_baseline('frozen_network', tracking, weights_file=weights)
-    elif name == 'A2_adaptive_jacobian':
-        ctrl = make_baseline('adaptive_jacobian', tracking, dh_table=kin.TABLE,
-                             fixed_angles=start_q[3:], initial_theta=wrong_lengths(seed=seed))
-    elif name == 'A3_single_layer':
-        ctrl = make_baseline('single_layer', tracking)
-        ds = home_dataset(DEFAULTS['samples'], DEFAULTS['spread'], DEFAULTS['qdot_std'],
-                          seed)
-        ctrl.fit(ds.q, ds.qdot, ds.xdot)
-    elif name in ('A4_broyden', 'A4_rls'):
-        J0 = kin.position_jacobian(start_q)[:, :3]
-        ctrl = make_baseline(name[3:], tracking, initial_jacobian=J0)
-    elif name == 'A5_tracking_only':
-        ctrl = make_baseline('tracking_only', tracking, weights_file=weights)
-    else:
+    if name not in NAMES:
         raise ValueError(f'unknown controller {name!r}; choose from {list(NAMES)}')
+    region, tracking = configs(deep_overrides if name in DEEP else None)
+    if name in ('deep_region', 'deep_tracking'):
+        ctrl = DeepJacobianController(region if name == 'deep_region' else tracking)
+        ctrl.load(pretrained_weights(tracking, log=log, seed=seed))
+        return ctrl
+    info = registry.info(_labels()[name])
+    kwargs = _KWARGS.get(name, lambda s: {})(seed)
+    if registry.TRUE_JACOBIAN in info.needs:
+        kwargs['jacobian_fn'] = lambda q: true_jacobian()
+    if registry.KINEMATIC_STRUCTURE in info.needs:
+        kwargs.update(dh_table=kin.TABLE, fixed_angles=start_q[3:])
+    if registry.INITIAL_JACOBIAN in info.needs:
+        kwargs['initial_jacobian'] = kin.position_jacobian(start_q)[:, :3]
+    ctrl = info.factory(tracking, 3, 3, **kwargs)
+    if WEIGHTS_FILE in ctrl.capabilities:
+        ctrl.load(pretrained_weights(tracking, log=log, seed=seed))
+    _PRIOR.get(name, lambda c, s: None)(ctrl, seed)
     return ctrl

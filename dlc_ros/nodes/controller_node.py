@@ -45,6 +45,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from dlc_ros.cli import parse
+from dlc_ros.core.pipeline import LEARNING
 from dlc_ros.core.pose_matching import PoseMatcher
 from dlc_ros.nodes import controller_choice as choice
 from dlc_ros.nodes.controller_io import ControllerIO
@@ -77,8 +78,8 @@ class ControllerNode(WeightsServices, Node):
         self.core, self.sim_jacobian, self._seed = choice.build_controller(
             self.kind, self.config, self.joints, self.controlled, self.p['weights_file'],
             self.p['robot'])
-        # the frozen network never learns, whatever learning_enabled says
-        self._can_learn = self.kind != 'frozen_network'
+        # a controller without the learning capability (frozen network) never learns
+        self._can_learn = LEARNING in self.core.capabilities
         self._lock = threading.RLock()
         title = 'deep Jacobian' if self.kind == 'deep' else f'{self.kind} baseline'
         self.board = StatusBoard(f'{self.get_name()}: {title} controller',
@@ -100,7 +101,7 @@ class ControllerNode(WeightsServices, Node):
         self.add_on_set_parameters_callback(parameters.vetting_callback(
             lambda changes: cp.check_change(self.p, changes)))
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self.io = ControllerIO(self, choice.estimated_error_modules(self.core),
+        self.io = ControllerIO(self, self.core.num_modules,
                                self.sim_jacobian is not None)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / self.p['watchdog_rate'], self._watchdog, clock=steady)
@@ -118,10 +119,7 @@ class ControllerNode(WeightsServices, Node):
             for prm in params:
                 self.p[prm.name] = parameters.plain_value(prm.value)
             self.config = cp.config_from_values(self.p)
-            if hasattr(self.core, 'set_config'):
-                self.core.set_config(self.config)
-            else:   # baselines read gains and limits from config at every step
-                self.core.config = self.config
+            self.core.set_config(self.config)
             self.core.learning_enabled = self.learning_flag()
 
     def learning_flag(self):

@@ -8,6 +8,7 @@ returns ``(success, message)`` for the std_srvs response built in
 re-initialisation) answers success=False saying so.
 """
 
+from dlc_ros.core.pipeline import REINITIALISE, WEIGHTS_FILE
 from dlc_ros.core.weights_io import WeightsFileError
 
 
@@ -19,7 +20,7 @@ class WeightsServices:
 
     def save_weights(self, path=None):
         """Write the weights to ``path`` or ``autosave_path``; return (ok, message)."""
-        if not hasattr(self.core, 'save'):
+        if WEIGHTS_FILE not in self.core.capabilities:
             return self._unsupported('saving weights')
         path = path or self.p['autosave_path']
         if not path:
@@ -33,7 +34,7 @@ class WeightsServices:
 
     def load_weights(self):
         """Load ``weights_file``; return (ok, message). Observers reset next step."""
-        if not hasattr(self.core, 'load'):
+        if WEIGHTS_FILE not in self.core.capabilities:
             return self._unsupported('loading weights')
         path = self.p['weights_file']
         if not path:
@@ -48,9 +49,9 @@ class WeightsServices:
 
     def reset_learning(self):
         """Reload ``weights_file`` or re-initialise randomly; observers reset."""
-        if self.p['weights_file'] and hasattr(self.core, 'load'):
+        if self.p['weights_file'] and WEIGHTS_FILE in self.core.capabilities:
             return self.load_weights()
-        if not hasattr(self.core, 'reset_learning'):
+        if REINITIALISE not in self.core.capabilities:
             return self._unsupported('reset_learning without a weights_file')
         with self._lock:
             self.core.reset_learning()

@@ -9,7 +9,7 @@ otherwise it is refused with the reason and the last good set is kept.
 """
 
 from dlc_ros import robots
-from dlc_ros.core.baselines import BASELINES
+from dlc_ros.core import registry
 from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
 from dlc_ros.ros.parameters import check_choices, NodeParam as P
 
@@ -17,16 +17,13 @@ from dlc_ros.ros.parameters import check_choices, NodeParam as P
 UR_JOINTS = robots.get('ur5e').joint_names
 UR_CONTROLLED = robots.get('ur5e').controlled_joints
 
-#: Values of ``controller_type``: the deep controller and the issue-8 baselines.
-CONTROLLER_TYPES = ('deep',) + tuple(BASELINES)
+#: Values of ``controller_type`` at import: every registered controller (dlc_ros.core.registry).
+CONTROLLER_TYPES = registry.names()
 
 NODE_SPECS = (
     P('controller_type', 'string', 'deep',
-      'controller hosted: deep (the paper\'s deep Jacobian controller) or a baseline '
-      '(dlc_ros.core.baselines): known_jacobian (EVALUATION ONLY: the simulator\'s true '
-      'Jacobian, subscribes /sim/jacobian, zero command until one arrives), frozen_network '
-      'and tracking_only (load weights_file), adaptive_jacobian, single_layer, broyden and '
-      'rls (initial Jacobian: the deep network of weights_file at the first joint state)',
+      'controller hosted (dlc_ros.core.registry): '
+      + '; '.join(f'{i.name} ({i.summary})' for i in registry.controllers()),
       read_only=True, choices=CONTROLLER_TYPES),
     P('robot', 'string', robots.DEFAULT_ROBOT,
       'robot description (dlc_ros.robots) whose DH table is the known structure of '
@@ -92,8 +89,10 @@ def config_from_values(values):
 
 def check_node_values(values):
     """Return a reason if the node settings in ``values`` are inconsistent, else ''."""
-    reason = check_choices(NODE_SPECS, {'controller_type': values['controller_type'],
-                                        'robot': values['robot']})
+    kind = values['controller_type']
+    if kind not in registry.names():   # the live registry: a controller registered later
+        return f'controller_type={kind!r} is not one of {list(registry.names())}'
+    reason = check_choices(NODE_SPECS, {'robot': values['robot']})
     if reason:
         return reason
     joints, controlled = list(values['joint_names']), list(values['controlled_joints'])

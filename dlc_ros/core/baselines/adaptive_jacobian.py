@@ -29,11 +29,16 @@ that produced the command.
 
 import numpy as np
 
-from dlc_ros.core.baselines.base import BaselineController
+from dlc_ros.core import registry
 from dlc_ros.core.baselines.dh_regressor import DHRegressor, regressor_from_basis
+from dlc_ros.core.pipeline import LEARNING, StepPipeline
 
 
-class AdaptiveJacobianController(BaselineController):
+@registry.register('adaptive_jacobian',
+                   "Cheah et al. adaptive Jacobian on the robot's DH structure (leading "
+                   'joints controlled)', label='A2_adaptive_jacobian',
+                   needs=(registry.KINEMATIC_STRUCTURE,), order=30)
+class AdaptiveJacobianController(StepPipeline):
     """
     Known-structure adaptive Jacobian controller for the leading joints of a DH arm.
 
@@ -47,13 +52,17 @@ class AdaptiveJacobianController(BaselineController):
     """
 
     name = 'A2_adaptive_jacobian'
+    capabilities = frozenset({LEARNING})
 
-    def __init__(self, dh_table, fixed_angles, config=None, num_joints=3, task_dim=3,
-                 initial_theta=None, adaptation_gain=1000.0):
+    def __init__(self, config=None, num_joints=3, task_dim=3, dh_table=None,
+                 fixed_angles=None, initial_theta=None, adaptation_gain=1000.0):
         """Build the regressor and set the initial estimates."""
         super().__init__(config, num_joints, task_dim)
         if task_dim != 3:
             raise ValueError(f'the DH position regressor has task_dim 3, got {task_dim}')
+        if dh_table is None or fixed_angles is None:
+            raise ValueError('adaptive_jacobian needs the kinematic structure: dh_table and '
+                             'fixed_angles')
         self.regressor = DHRegressor(dh_table.d, dh_table.a, dh_table.alpha, num_joints,
                                      fixed_angles)
         if initial_theta is None:
@@ -64,7 +73,6 @@ class AdaptiveJacobianController(BaselineController):
         if not np.all(np.isfinite(gain)) or np.any(gain <= 0.0):
             raise ValueError(f'adaptation_gain must be finite and > 0, got {adaptation_gain}')
         self.adaptation_gain = gain.copy()
-        self._basis = None
 
     def jacobian(self, q):
         """Return J_hat(q, theta_hat) (3, m)."""
@@ -86,11 +94,12 @@ class AdaptiveJacobianController(BaselineController):
         """Return {name: estimate (m)} of the current length estimates."""
         return dict(zip(self.regressor.names, self.theta.tolist()))
 
-    def _estimate(self, q, qdot, x, dt):
-        # One basis evaluation serves both the Jacobian and the regressor.
-        self._basis = self.regressor.basis(q)
-        return np.tensordot(self.theta, self._basis, axes=1)
+    def estimate(self, s):
+        """Return J_hat(q, theta_hat); one basis evaluation serves the regressor too."""
+        s.basis = self.regressor.basis(s.q)
+        return np.tensordot(self.theta, s.basis, axes=1)
 
-    def _learn(self, q, qdot, x, dx, J, dt):
-        Y = regressor_from_basis(self._basis, qdot)          # (3, n_theta)
-        return [self.theta + dt * self.adaptation_gain * (Y.T @ dx)]
+    def learn(self, s):
+        """Return [theta_hat + dt L Y^T dx] (explicit Euler of the adaptation law)."""
+        Y = regressor_from_basis(s.basis, s.qdot)          # (3, n_theta)
+        return [self.theta + s.dt_learn * self.adaptation_gain * (Y.T @ s.dx)]

@@ -2,26 +2,31 @@
 A1: the pre-trained deep network, frozen.
 
 A :class:`dlc_ros.core.controller.DeepJacobianController` whose update laws
-are switched off (``learning_enabled = False``): the control law (eq16 /
-eq16a) uses the Jacobian the network learned offline (Section 4 pre-training
-near home) and nothing more.  The observers (eq1) still run, so its
-diagnostics are comparable.  Outside the pre-training region the estimate
-is not corrected, which is what the learning controller is compared with.
+never run: the control law (eq16 / eq16a) uses the Jacobian the network
+learned offline (Section 4 pre-training near home) and nothing more.  The
+observers (eq1) still run, so its diagnostics are comparable.  Outside the
+pre-training region the estimate is not corrected, which is what the
+learning controller is compared with.
 """
 
+from dlc_ros.core import registry
 from dlc_ros.core.controller import DeepJacobianController
+from dlc_ros.core.pipeline import REINITIALISE, WEIGHTS_FILE
 
 
-def frozen_network_controller(config=None, weights_file=None, num_joints=3, task_dim=3):
-    """
-    Return a DeepJacobianController with frozen weights.
+@registry.register('frozen_network', 'the deep network of weights_file, never learning',
+                   label='A1_frozen_network', order=20)
+class FrozenNetworkController(DeepJacobianController):
+    """DeepJacobianController without learning (no LEARNING capability)."""
 
-    ``weights_file``: pre-trained weights (dlc_ros.core.weights_io format);
-    None keeps the random initialisation of ``config.init_seed``.
-    """
-    ctrl = DeepJacobianController(config, num_joints=num_joints, task_dim=task_dim)
-    if weights_file:
-        ctrl.load(weights_file)
-    ctrl.learning_enabled = False
-    ctrl.name = 'A1_frozen_network'
-    return ctrl
+    name = 'A1_frozen_network'
+    capabilities = frozenset({WEIGHTS_FILE, REINITIALISE})
+
+    def __init__(self, config=None, num_joints=3, task_dim=3, weights_file=None):
+        """Create the network and load ``weights_file`` (None: seeded random weights)."""
+        super().__init__(config, num_joints, task_dim, weights_file)
+        self.learning_enabled = False
+
+    def learn(self, s):
+        """Never change the weights."""
+        return None

@@ -13,10 +13,15 @@ Nothing is learned.  J^+ is the core's damped pseudo-inverse.
 
 import numpy as np
 
-from dlc_ros.core.baselines.base import BaselineController
+from dlc_ros.core import registry
+from dlc_ros.core.pipeline import StepPipeline
 
 
-class KnownJacobianController(BaselineController):
+@registry.register('known_jacobian',
+                   "EVALUATION ONLY: the simulator's true Jacobian (subscribes /sim/jacobian, "
+                   'zero command until one arrives)',
+                   label='A0_known_jacobian', needs=(registry.TRUE_JACOBIAN,), order=10)
+class KnownJacobianController(StepPipeline):
     """
     Resolved-rate control with the true Jacobian ``jacobian_fn(q) -> (p, m)``.
 
@@ -27,7 +32,7 @@ class KnownJacobianController(BaselineController):
     name = 'A0_known_jacobian'
     jacobian_is_input = True
 
-    def __init__(self, jacobian_fn, config=None, num_joints=3, task_dim=3):
+    def __init__(self, config=None, num_joints=3, task_dim=3, jacobian_fn=None):
         """Keep the true-Jacobian callable and the shared settings."""
         super().__init__(config, num_joints, task_dim)
         if not callable(jacobian_fn):

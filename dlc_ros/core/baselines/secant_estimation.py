@@ -31,12 +31,13 @@ returns the current matrix for any q).
 
 import numpy as np
 
-from dlc_ros.core.baselines.base import BaselineController
+from dlc_ros.core import registry
+from dlc_ros.core.pipeline import LEARNING, StepPipeline
 
 METHODS = ('broyden', 'rls')
 
 
-class SecantJacobianController(BaselineController):
+class SecantJacobianController(StepPipeline):
     """
     Resolved-rate control with a Broyden or RLS Jacobian estimate.
 
@@ -44,7 +45,12 @@ class SecantJacobianController(BaselineController):
     ``gamma`` in (0, 1] and regulariser ``regularization`` lambda (rad^2);
     RLS ``forgetting`` rho in (0, 1], ``initial_covariance`` p0 (P = p0 I,
     1/rad^2) and ``covariance_limit`` on trace(P).
+
+    The estimate absorbing the newest increment is a candidate: the command
+    uses it, and it (with P) is kept only if the step commits.
     """
+
+    capabilities = frozenset({LEARNING})
 
     def __init__(self, initial_jacobian, config=None, num_joints=3, task_dim=3,
                  method='broyden', gamma=1.0, regularization=1e-9, forgetting=0.98,
@@ -71,11 +77,11 @@ class SecantJacobianController(BaselineController):
             self.task_dim, self.num_joints).copy()
         self.P = self.initial_covariance * np.eye(self.num_joints)
         self._last = None
-        self._updated = False
 
     def reset(self, x):
-        """Forget the previous sample (the next step only stores one)."""
+        """Forget the previous sample (the next step only stores one); return True."""
         self._last = None
+        return True
 
     def jacobian(self, q):
         """Return the current estimate (p, m) (independent of q)."""
@@ -93,29 +99,44 @@ class SecantJacobianController(BaselineController):
         """Replace J_hat (p, m)."""
         self.J = np.asarray(arrays[0], dtype=float).reshape(self.J.shape).copy()
 
-    def _estimate(self, q, qdot, x, dt):
-        self._updated = False
-        last, self._last = self._last, (q.copy(), x.copy())
+    def start_from_jacobian(self, J):
+        """Take J (p, m) as the estimate (a host's initial Jacobian)."""
+        self.set_parameters([J])
+
+    def estimate(self, s):
+        """Return J_hat after absorbing the increment since the last sample (a candidate)."""
+        s.J_new = s.P_new = None
+        last = self._last
         if last is None or not self.learning_enabled:
             return self.J
-        dq, dxm = q - last[0], x - last[1]
+        dq, dxm = s.q - last[0], s.x - last[1]
         if np.dot(dq, dq) < self.min_increment ** 2:
             return self.J
-        new = self._broyden(dq, dxm) if self.method == 'broyden' else self._rls(dq, dxm)
-        if np.all(np.isfinite(new)):
-            self.J = new
-            self._updated = True
-        return self.J
+        if self.method == 'broyden':
+            new = self._broyden(dq, dxm)
+        else:
+            new, s.P_new = self._rls(dq, dxm)
+        if not np.all(np.isfinite(new)):
+            return self.J
+        s.J_new = new
+        return new
 
-    def _learn(self, q, qdot, x, dx, J, dt):
-        # The estimate was already updated in _estimate; report it as learned.
-        return [self.J] if self._updated else None
+    def learn(self, s):
+        """Return the candidate estimate of :meth:`estimate` (None: no increment)."""
+        return None if s.J_new is None else [s.J_new]
+
+    def commit(self, s):
+        """Keep this sample for the next increment, and the RLS covariance."""
+        self._last = (s.q.copy(), s.x.copy())
+        if s.P_new is not None and s.J_new is not None:
+            self.P = s.P_new
 
     def _broyden(self, dq, dxm):
         resid = dxm - self.J @ dq
         return self.J + self.gamma * np.outer(resid, dq) / (self.regularization + dq @ dq)
 
     def _rls(self, dq, dxm):
+        """Return (new J_hat, new P) of one RLS step."""
         Pdq = self.P @ dq
         k = Pdq / (self.forgetting + dq @ Pdq)
         resid = dxm - self.J @ dq
@@ -124,6 +145,21 @@ class SecantJacobianController(BaselineController):
         tr = np.trace(P)
         if tr > self.covariance_limit:
             P *= self.covariance_limit / tr
-        if np.all(np.isfinite(P)):
-            self.P = P
-        return self.J + np.outer(resid, k)
+        return self.J + np.outer(resid, k), (P if np.all(np.isfinite(P)) else None)
+
+
+@registry.register('broyden', "Broyden secant estimate (initial Jacobian: the deep network "
+                   'of weights_file at the first joint state)', label='A4_broyden',
+                   needs=(registry.INITIAL_JACOBIAN,), order=50)
+def broyden(config=None, num_joints=3, task_dim=3, initial_jacobian=None, **kwargs):
+    """Return a Broyden SecantJacobianController (``initial_jacobian`` (p, m) required)."""
+    return SecantJacobianController(initial_jacobian, config, num_joints, task_dim,
+                                    method='broyden', **kwargs)
+
+
+@registry.register('rls', 'recursive least-squares estimate (initial Jacobian as broyden)',
+                   label='A4_rls', needs=(registry.INITIAL_JACOBIAN,), order=60)
+def rls(config=None, num_joints=3, task_dim=3, initial_jacobian=None, **kwargs):
+    """Return an RLS SecantJacobianController (``initial_jacobian`` (p, m) required)."""
+    return SecantJacobianController(initial_jacobian, config, num_joints, task_dim,
+                                    method='rls', **kwargs)

@@ -27,13 +27,16 @@ the law cancels the Delta W terms, leaving
 
 import numpy as np
 
+from dlc_ros.core import registry
 from dlc_ros.core.activations import get_activation
-from dlc_ros.core.baselines.base import BaselineController
 from dlc_ros.core.control_law import control_command
 from dlc_ros.core.error_functions import sign
+from dlc_ros.core.pipeline import LEARNING, StepPipeline
 
 
-class SingleLayerController(BaselineController):
+@registry.register('single_layer', 'one linear-in-weights layer per column, Lyapunov update',
+                   label='A3_single_layer', order=40)
+class SingleLayerController(StepPipeline):
     """
     One linear-in-weights layer per column over fixed random features.
 
@@ -44,6 +47,7 @@ class SingleLayerController(BaselineController):
     """
 
     name = 'A3_single_layer'
+    capabilities = frozenset({LEARNING})
 
     def __init__(self, config=None, num_joints=3, task_dim=3, num_features=64,
                  feature_scale=1.0, adaptation_gain=10.0, seed=0, activation='sigmoid'):
@@ -59,7 +63,6 @@ class SingleLayerController(BaselineController):
         self.c = rng.uniform(-np.pi, np.pi, num_features - 1) * feature_scale
         self.adaptation_gain = float(adaptation_gain)
         self.W = np.zeros((self.num_joints, self.task_dim, num_features))   # W_k = W[k]
-        self._phi = None
 
     def features(self, q):
         """Return phi(q) (h,) = [sigma(V q + c), 1]."""
@@ -99,14 +102,17 @@ class SingleLayerController(BaselineController):
         resid = xdot - r @ theta
         return float(np.sqrt(np.mean(np.sum(resid ** 2, axis=1))))
 
-    def _estimate(self, q, qdot, x, dt):
-        self._phi = self.features(q)
-        return (self.W @ self._phi).T
+    def estimate(self, s):
+        """Return J_hat(q); the features are kept for the update."""
+        s.phi = self.features(s.q)
+        return (self.W @ s.phi).T
 
-    def _command(self, J, J_pinv, x_d, xdot_d, dx, kp):
-        return control_command(J, J_pinv, xdot_d, dx, sign(dx), kp, self.config.ks)
+    def command(self, s):
+        """Return eq16a with the single-layer estimate."""
+        return control_command(s.J, s.J_pinv, s.xdot_d, s.dx, sign(s.dx), s.kp,
+                               self.config.ks)
 
-    def _learn(self, q, qdot, x, dx, J, dt):
-        # W_k += dt L dx (phi qdot_k)^T for every column k at once.
-        rate = dx[None, :, None] * (qdot[:, None, None] * self._phi[None, None, :])
-        return [self.W + dt * self.adaptation_gain * rate]
+    def learn(self, s):
+        """Return [W + dt L dx (phi qdot_k)^T] for every column k at once."""
+        rate = s.dx[None, :, None] * (s.qdot[:, None, None] * s.phi[None, None, :])
+        return [self.W + s.dt_learn * self.adaptation_gain * rate]

@@ -32,27 +32,36 @@ deep controller load) but are unused.
 
 import numpy as np
 
-from dlc_ros.core.baselines.base import BaselineController
+from dlc_ros.core import registry
 from dlc_ros.core.control_law import control_command, error_terms
 from dlc_ros.core.network import ColumnNetworks
+from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
 from dlc_ros.core.update_laws import bounded_array_step, input_layer_rate, output_layer_rate
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 
-class TrackingOnlyDeepController(BaselineController):
+@registry.register('tracking_only', 'the deep network learning from the tracking error '
+                   'only (loads weights_file)', label='A5_tracking_only', order=70)
+class TrackingOnlyDeepController(StepPipeline):
     """Deep column network, all layers updated by the tracking error (A5)."""
 
     name = 'A5_tracking_only'
+    capabilities = frozenset({WEIGHTS_FILE, LEARNING, REINITIALISE})
+    structural_settings = ('hidden_sizes', 'activation', 'init_seed', 'init_scale')
 
-    def __init__(self, config=None, num_joints=3, task_dim=3):
-        """Create the network (random, seeded by config.init_seed)."""
+    def __init__(self, config=None, num_joints=3, task_dim=3, weights_file=None):
+        """Create the network (random, seeded by config.init_seed); load ``weights_file``."""
         super().__init__(config, num_joints, task_dim)
+        self.reset_learning()
+        if weights_file:
+            self.load(weights_file)
+
+    def reset_learning(self):
+        """Re-create the random initial weights and clear a latched fault."""
         c = self.config
         self.network = ColumnNetworks(self.num_joints, self.task_dim, c.hidden_sizes,
                                       c.activation, c.init_seed, c.init_scale)
-        self.learning_enabled = c.learning_enabled
-        self._cache = None
-        self._E = None
+        self.fault = ''
 
     def jacobian(self, q):
         """Return J_hat(q) (p, m) (eq0000)."""
@@ -82,18 +91,21 @@ class TrackingOnlyDeepController(BaselineController):
         self.fault = ''
         return meta
 
-    def _estimate(self, q, qdot, x, dt):
-        self._cache = self.network.forward(q)
-        return self._cache.jacobian
+    def estimate(self, s):
+        """Forward pass at q: J_hat (eq0000)."""
+        s.cache = self.network.forward(s.q)
+        return s.cache.jacobian
 
-    def _command(self, J, J_pinv, x_d, xdot_d, dx, kp):
+    def command(self, s):
+        """Return eq16 / eq16a; the error term E is kept for the update."""
         c = self.config
-        E, S = error_terms(dx, c.variant, c.region_bound, c.sat_width, c.region_exponent)
-        self._E = E
-        return control_command(J, J_pinv, xdot_d, E, S, kp, c.ks)
+        E, S = error_terms(s.dx, c.variant, c.region_bound, c.sat_width, c.region_exponent)
+        s.E = E
+        return control_command(s.J, s.J_pinv, s.xdot_d, E, S, s.kp, c.ks)
 
-    def _learn(self, q, qdot, x, dx, J, dt):
-        c, net, cache, E = self.config, self.network, self._cache, self._E
+    def learn(self, s):
+        """Return W_1..W_n after one weight step of the tracking-error laws (module doc)."""
+        c, net, cache, E, qdot = self.config, self.network, s.cache, s.E, s.qdot
         n = net.num_layers
         W = net.W
         e_norm = float(np.sqrt(np.dot(E, E)))
@@ -112,7 +124,7 @@ class TrackingOnlyDeepController(BaselineController):
             grad = (delta[:, :, None] * (z_prev[None, None, :] if z_prev.ndim == 1
                                          else z_prev[:, None, :]))
             laws[i] = (c.alpha_tracking_input * grad, leak)
-        gain = dt * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
+        gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
         if c.weight_step == 'bounded':                 # same weight_step as the deep controller
             return [bounded_array_step(w, g, k, gain, c.weight_rate_limit)
                     for w, (g, k) in zip(W, laws)]
