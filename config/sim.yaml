@@ -22,3 +22,5 @@ sim:
     seed: 0
     publish_jacobian: true          # /sim/jacobian, evaluation only
     diagnostics_period: 0.5         # s wall
+    marker_rate: 30.0               # Hz sim time, /sim/markers for Foxglove/RViz (0: off)
+    marker_trail_length: 150        # tool positions in the trail (5 s at 30 Hz)

@@ -4,6 +4,8 @@ MuJoCo arm simulator node (executable ``sim``), DESIGN.md sections 2 and 3.
 The arm is the robot description named by the ``robot`` parameter
 (dlc_ros.robots; default ``ur5e``, 6 joints).  Publishes ``/joint_states``,
 ``/clock``, ``/sim/jacobian`` (3 x n, evaluation only) every control period,
+``/sim/markers`` (arm, tool trail, true-Jacobian ellipsoid at ``marker_rate``,
+:mod:`sim_bridge.sim_markers`),
 ``/tcp_pose_broadcaster/pose`` (frame ``base``) as the sensor model releases
 it (default every period, stamped like the joint state; see
 :mod:`sim_bridge.sensor_model` for pose_rate, pose_latency, tool_offset,
@@ -50,14 +52,18 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from dlc_ros.cli import parse
+from dlc_ros.ros import markers as mk
+from dlc_ros.ros.diagnostics import unit_key
 from dlc_ros.ros.spin import spin_until_shutdown
 from sim_bridge import sensor_model
 from sim_bridge import sim_messages as sm
 from sim_bridge.sim_core import ArmSim
+from sim_bridge.sim_markers import SimMarkers
 from sim_bridge.sim_params import check, sensor_settings
 from sim_bridge.sim_ros_params import declare_all
 
 COMMAND_TOPIC = '/forward_velocity_controller/commands'
+MARKERS_TOPIC = '/sim/markers'
 MAX_CATCH_UP = 5
 REPUBLISH_PERIOD = 0.1  # s, initial state re-sent until a controller answers
 
@@ -85,6 +91,9 @@ class SimNode(Node):
         self._pub_clock = self.create_publisher(sm.Clock, '/clock', qos)
         self._pub_jac = self.create_publisher(sm.Float64MultiArray, '/sim/jacobian', qos)
         self._pub_diag = self.create_publisher(sm.DiagnosticArray, '/diagnostics', qos)
+        self._pub_markers = self.create_publisher(mk.MarkerArray, MARKERS_TOPIC, qos)
+        self._markers = SimMarkers(self.sim.robot, self.p['marker_trail_length'])
+        self._marker_gate = mk.RateGate(self.p['marker_rate'])
         self._msg_js = sm.new_joint_state(self.sim.joint_names)
         self._msg_pose, self._msg_clock = sm.new_pose(), sm.new_clock()
         self._msg_jac = sm.new_jacobian(3, self.sim.num_joints)
@@ -208,6 +217,7 @@ class SimNode(Node):
         self.sim.initial_positions = np.asarray(self.p['initial_positions'], dtype=float)
         steps = self.sim.step_count
         self.sim.reset(step_count=steps)  # time never runs backwards on /clock
+        self._markers.reset_trail()
         self._last_command_step = steps
         self._publish_state()
         response.success, response.message = True, 'reset to initial_positions at rest'
@@ -230,6 +240,9 @@ class SimNode(Node):
                 sample.position, sample.quaternion))
         if self.p['publish_jacobian']:
             self._pub_jac.publish(sm.fill_jacobian(self._msg_jac, sim.jacobian()))
+        if self._marker_gate.due(sim.step_count * self._period_ns):
+            self._pub_markers.publish(self._markers.build(t, sim.q, sim.true_point_position,
+                                                          sim.jacobian()))
         self._last_publish_wall = time.monotonic()
 
     def _publish_diagnostics(self):
@@ -240,9 +253,9 @@ class SimNode(Node):
         new = {k: v - self._window[k] for k, v in self._counts.items()}
         self._window = dict(self._counts)
         level, message = status_of(new, self._last_drop_reason, self._timed_out)
-        values = dict(mode=self.p['mode'], sim_time=f'{self.sim.time:.6f}',
-                      real_time_factor=f'{rtf:.3f}', **self._counts,
-                      command=np.array2string(self.sim.command, precision=4))
+        values = {'mode': self.p['mode'], unit_key('sim_time', 's'): f'{self.sim.time:.6f}',
+                  'real_time_factor': f'{rtf:.3f}', **self._counts,
+                  unit_key('command', 'rad/s'): np.array2string(self.sim.command, precision=4)}
         self._pub_diag.publish(sm.diagnostics(
             sm.stamp(steps * self._period_ns), f'sim: {self.p["robot"]}', level, message,
             values, f'mujoco_{self.p["robot"]}'))

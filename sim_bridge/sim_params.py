@@ -85,6 +85,12 @@ SIM_PARAMS = (
              None, None, False, None),
     SimParam('diagnostics_period', 0.5, 'period of /diagnostics (s, wall clock)',
              0.05, 10.0, False, None),
+    SimParam('marker_rate', 30.0,
+             'rate of /sim/markers (Hz of simulated time; 0 = off): arm links from forward '
+             'kinematics, tool trail, true-Jacobian ellipsoid', 0.0, 100.0, True, None),
+    SimParam('marker_trail_length', 150,
+             'tool positions in the trail of /sim/markers (one per marker publication)',
+             1, 10000, True, None),
 )
 
 SPEC_BY_NAME = {p.name: p for p in SIM_PARAMS}

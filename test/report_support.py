@@ -27,9 +27,15 @@ def _stamped(msg, t):
 
 
 def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
-              chunk_size=8192):
-    """Write a run of ``n`` control steps; return dict of the arrays written."""
+              chunk_size=8192, plain_recorder=False):
+    """
+    Write a run of ``n`` control steps; return dict of the arrays written.
+
+    ``plain_recorder``: log times are wall-clock-like (a recorder without
+    use_sim_time) and the controller's learning_state_stamped is written too.
+    """
     from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
+    from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
     rng = np.random.default_rng(seed)
     t = t0 + dt * np.arange(n)
@@ -46,13 +52,14 @@ def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
             ('/tcp_pose_broadcaster/pose', 'geometry_msgs/msg/PoseStamped'),
             ('/dlc_controller/learning_state', 'std_msgs/msg/Float64MultiArray')] + [
             (f'/dlc_controller/estimated_error/l{m}', 'geometry_msgs/msg/Vector3Stamped')
-            for m in est]:
+            for m in est] + ([('/dlc_controller/learning_state_stamped',
+                                'sensor_msgs/msg/JointState')] if plain_recorder else []):
         channels[topic] = sink.add_channel(topic, type_name, msgdefs.full_definition(type_name),
                                            qos)
     if metadata:
         sink.add_metadata('dlc_ros', metadata)
     for i in range(n):
-        ns = int(round(t[i] * 1e9))
+        ns = int(round(t[i] * 1e9)) + (1_765_000_000 * 10 ** 9 if plain_recorder else 0)
 
         def put(topic, msg):
             sink.put(channels[topic], ns, ns, serialize_message(msg))
@@ -75,6 +82,11 @@ def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
         state.layout.dim = [MultiArrayDimension(label=lb, size=1, stride=1) for lb in LABELS]
         state.data = [1.0, 10.0, float(flags[i, 0]), float(flags[i, 1])]
         put('/dlc_controller/learning_state', state)
+        if plain_recorder:
+            stamped = _stamped(JointState(name=list(LABELS)), t[i])
+            stamped.header.frame_id = ''
+            stamped.position = list(state.data)
+            put('/dlc_controller/learning_state_stamped', stamped)
     sink.close()
     return {'t': t, 'dx': dx, 'est': est, 'xd': xd, 'damped': flags[:, 0],
             'velocity_scaled': flags[:, 1]}

@@ -232,3 +232,40 @@ def test_error_then_warn_and_internal_exception_keep_node_running(rig):
     assert node.board.counter('internal_errors') >= 1
     node.core.step = real
     assert np.any(robot.send() != 0.0)
+
+
+def test_learning_state_stamped_and_markers(ros):
+    from harness import Collector
+    from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import MarkerArray
+    from dlc_ros.ros import markers as mk
+    node = make_controller(ros, learning_enabled=False)  # q fixed too: J_hat constant
+    robot = FakeRobot(ros)
+    stamped, drawn = Collector(), Collector()
+    robot.node.create_subscription(JointState, '/dlc_controller/learning_state_stamped',
+                                   stamped, 10)
+    robot.node.create_subscription(MarkerArray, '/dlc_controller/markers', drawn, 50)
+    robot.wait_connected()
+    wait_for(lambda: robot.node.count_publishers('/dlc_controller/markers'), 5, 'graph')
+    x0 = tool0_position(robot.q)
+    robot.send_trajectory([0.0, 1.0], [x0, x0 + [0.0, 0.0, 0.01]])
+    wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
+    for _ in range(60):  # 0.12 s of stamps at 2 ms: 4 marker publications at 30 Hz
+        robot.send()
+    wait_for(lambda: len(stamped) and len(drawn) >= 4, 5, 'stamped state and markers')
+    state = stamped.last()
+    assert list(state.name) == node.core.learning_state_labels()
+    assert len(state.position) == len(state.name)
+    assert state.header.stamp == robot.desired.last().header.stamp
+    by_ns = {m.ns: m for arr in drawn.all() for m in arr.markers}
+    assert {'desired_path', 'desired', 'jacobian_learned'} <= set(by_ns)
+    path = by_ns['desired_path']
+    assert path.header.frame_id == 'base' and len(path.points) == 2
+    assert path.points[-1].z == pytest.approx(x0[2] + 0.01)
+    J = node.last_result.jacobian
+    diameters, _ = mk.ellipsoid_axes(J)
+    ell = by_ns['jacobian_learned']
+    assert ell.type == ell.SPHERE and ell.scale.z > 0.0
+    assert [ell.scale.x, ell.scale.y, ell.scale.z] == pytest.approx(diameters.tolist())
+    centre = ell.pose.position
+    assert [centre.x, centre.y, centre.z] == pytest.approx(x0.tolist())

@@ -19,10 +19,13 @@ def _direct(dx, mask, b):
             np.mean(worst <= b), np.mean(worst <= 2 * b))
 
 
-def test_report_metrics_equal_direct_computation(tmp_path, capsys):
+@pytest.mark.parametrize('plain_recorder', [False, True])
+def test_report_metrics_equal_direct_computation(tmp_path, capsys, plain_recorder):
+    # plain_recorder: wall-clock log times; learning_state_stamped times the flags by stamp
     meta = {'lap_start': '100.5', 'lap_period': '1.5', 'laps': '2', 'variant': 'region',
             'bound': '0.0012'}
-    data = write_run(tmp_path / 'run.mcap', n=400, metadata=meta)
+    data = write_run(tmp_path / 'run.mcap', n=400, metadata=meta,
+                     plain_recorder=plain_recorder)
     assert main([str(tmp_path / 'run.mcap'), '--out', str(tmp_path / 'out')]) == 0
     report = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
     assert report['complete'] and report['modules'] == [1, 2]

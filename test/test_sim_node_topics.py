@@ -68,3 +68,28 @@ def test_realtime_topics_carry_contract(ros):
     stamps = [_stamp(m) for m in got['/joint_states'].all()]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert all(abs(s / 0.002 - round(s / 0.002)) < 1e-6 for s in stamps)
+
+
+def test_lockstep_markers_at_30_hz_of_sim_time_from_forward_kinematics(ros):
+    from sim_support import LockstepDriver, lockstep_node, stamp_ns
+    from visualization_msgs.msg import MarkerArray
+    from dlc_ros import robots
+    driver = LockstepDriver(ros)
+    drawn = Collector()
+    driver.probe.create_subscription(MarkerArray, '/sim/markers', drawn, 100)
+    lockstep_node(ros)
+    wait_for(lambda: driver.probe.count_publishers('/sim/markers'), 10.0, 'marker publisher')
+    cmd = [0.2, -0.1, 0.1, 0.0, 0.0, 0.0]
+    states = driver.run([cmd] * 250)  # 0.5 s of simulated time
+    wait_for(lambda: any(stamp_ns(m.markers[0]) >= 483_000_000 for m in drawn.all()), 10.0,
+             'the markers of the last steps')
+    arrays = drawn.all()
+    stamps = sorted({stamp_ns(a.markers[0]) for a in arrays})
+    assert len(stamps) == 16  # 0 .. 0.5 s every 1/30 s (34 ms on the 2 ms grid)
+    last = arrays[-1]
+    by_ns = {m.ns: m for m in last.markers}
+    q = next(np.array(s.position) for s in states if stamp_ns(s) == stamp_ns(last.markers[0]))
+    arm = np.array([[p.x, p.y, p.z] for p in by_ns['arm'].points])
+    np.testing.assert_allclose(arm, robots.get('ur5e').link_frames(q)[:, :3, 3], atol=1e-9)
+    assert len(by_ns['trail'].points) == 16
+    assert by_ns['jacobian_true'].header.frame_id == 'base'

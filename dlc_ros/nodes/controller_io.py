@@ -16,6 +16,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from dlc_ros.nodes.controller_markers import ControllerMarkers
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros.qos import COMMAND_QOS, SENSOR_QOS, TRAJECTORY_SUB_QOS
 
@@ -28,6 +29,7 @@ DESIRED = '/dlc_controller/desired_position'
 TRACKING_ERROR = '/dlc_controller/tracking_error'
 ESTIMATED_ERROR = '/dlc_controller/estimated_error/l{}'
 LEARNING_STATE = '/dlc_controller/learning_state'
+LEARNING_STATE_STAMPED = '/dlc_controller/learning_state_stamped'
 SIM_JACOBIAN = '/sim/jacobian'
 
 
@@ -44,6 +46,8 @@ class ControllerIO:
         labels = node.core.learning_state_labels()
         # the labelled layout is the same every step: build it once
         self._state_msg = cv.labelled_array(labels, [0.0] * len(labels))
+        # the same values stamped and named (name[i] <-> position[i]; docs/interface.md)
+        self._stamped_msg = JointState(name=list(labels))
         # per-step messages are built once and refilled (rclpy serialises on publish)
         self._cmd_msg = Float64MultiArray()
         self.last_command_wall = float('-inf')
@@ -57,6 +61,9 @@ class ControllerIO:
         self.estimated = [node.create_publisher(Vector3Stamped, ESTIMATED_ERROR.format(i + 1),
                                                 COMMAND_QOS) for i in range(num_modules)]
         self.state = node.create_publisher(Float64MultiArray, LEARNING_STATE, COMMAND_QOS)
+        self.state_stamped = node.create_publisher(JointState, LEARNING_STATE_STAMPED,
+                                                   COMMAND_QOS)
+        self.markers = ControllerMarkers(node)
         self.diag = node.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
         node.create_subscription(JointState, JOINT_STATES, self._guard(node.on_joint_state),
                                  SENSOR_QOS)
@@ -127,8 +134,13 @@ class ControllerIO:
             msg.header.stamp = stamp
             msg.vector.x, msg.vector.y, msg.vector.z = _floats(err)
             pub.publish(msg)
-        self._state_msg.data = res.learning_state().tolist()
+        values = res.learning_state().tolist()
+        self._state_msg.data = values
         self.state.publish(self._state_msg)
+        self._stamped_msg.header.stamp = stamp
+        self._stamped_msg.position = values
+        self.state_stamped.publish(self._stamped_msg)
+        self.markers.on_step(stamp, np.add(x_d, res.tracking_error), x_d, res.jacobian)
 
     def publish_diagnostics(self, msg):
         """Publish a DiagnosticArray."""

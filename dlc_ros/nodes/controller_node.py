@@ -53,7 +53,7 @@ from dlc_ros.nodes.controller_services import WeightsServices
 from dlc_ros.ros import controller_params as cp
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros import parameters
-from dlc_ros.ros.diagnostics import StatusBoard
+from dlc_ros.ros.diagnostics import StatusBoard, unit_key
 from dlc_ros.ros.spin import spin_until_stopped, StopOnSignal
 from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
@@ -216,6 +216,7 @@ class ControllerNode(WeightsServices, Node):
             return
         with self._lock:
             self.tracker.submit(arr.times, arr.positions, arr.velocities, arr.stamp)
+            self.io.markers.set_path(arr.positions)
         self.board.count('accepted_trajectories')
         self.get_logger().info(f'trajectory accepted: {len(arr.times)} points, '
                                f'{arr.times[-1]:.3f} s')
@@ -284,9 +285,10 @@ class ControllerNode(WeightsServices, Node):
         cmd[self._cmd_index] = res.qdot
         self.io.publish_step(stamp, cmd, x_d, res)
         self.board.count('steps')
-        self.board.put('kp', f'{res.kp:.4g}')
+        self.board.put(unit_key('kp', '1/s'), f'{res.kp:.4g}')
         self.board.put('cond', f'{res.cond:.4g}')
-        self.board.put('tracking_error_norm', f'{np.linalg.norm(res.tracking_error):.4g}')
+        self.board.put(unit_key('tracking_error_norm', 'm'),
+                       f'{np.linalg.norm(res.tracking_error):.4g}')
         text = 'holding final position' if phase == HOLDING else phase
         self.board.set(res.status, f'{text}: {res.reason}' if res.reason else text)
 

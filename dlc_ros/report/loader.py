@@ -6,7 +6,10 @@ in the file, so the report runs without ROS.  The file is read in order with
 :func:`dlc_ros.recording.reader.iter_messages`, so a truncated recording is
 reported up to its last complete chunk.  Times are the message header stamps
 in seconds (the controller's clock: sim time under ``use_sim_time``); a zero
-stamp falls back to the MCAP log time.
+stamp falls back to the MCAP log time.  The learning state is read from
+``learning_state_stamped`` (header stamp, name[i] <-> position[i]) when the
+file has it; ``learning_state`` (no header: timed by log time, which is wall
+time for a recorder without ``use_sim_time``) only for older recordings.
 """
 
 from dataclasses import dataclass, field
@@ -21,6 +24,7 @@ TRACKING = '/dlc_controller/tracking_error'
 DESIRED = '/dlc_controller/desired_position'
 ACTUAL = '/tcp_pose_broadcaster/pose'
 LEARNING = '/dlc_controller/learning_state'
+LEARNING_STAMPED = '/dlc_controller/learning_state_stamped'
 ESTIMATED_RE = re.compile(r'^/dlc_controller/estimated_error/l(\d+)$')
 METADATA_NAME = 'dlc_ros'
 
@@ -98,12 +102,12 @@ def load_run(path, progress=None):
     decoders = {}
     rows = {TRACKING: [], DESIRED: [], ACTUAL: []}
     est_rows = {}
-    learning = {}
+    learning = {LEARNING: {}, LEARNING_STAMPED: {}}
     counts = {}
     for raw in iter_messages(path, progress=progress, recording=rec):
         counts[raw.topic] = counts.get(raw.topic, 0) + 1
         match = ESTIMATED_RE.match(raw.topic)
-        if raw.topic not in rows and raw.topic != LEARNING and match is None:
+        if raw.topic not in rows and raw.topic not in learning and match is None:
             continue
         decode = decoders.get(raw.channel_id)
         if decode is None:
@@ -116,7 +120,10 @@ def load_run(path, progress=None):
         if raw.topic == LEARNING:
             labels = learning_labels(msg.layout, len(msg.data))
             for label, value in zip(labels or (), msg.data):
-                learning.setdefault(label, []).append((t, float(value)))
+                learning[LEARNING].setdefault(label, []).append((t, float(value)))
+        elif raw.topic == LEARNING_STAMPED:
+            for label, value in zip(msg.name, msg.position):
+                learning[LEARNING_STAMPED].setdefault(label, []).append((t, float(value)))
         elif raw.topic == ACTUAL:
             p = msg.pose.position
             rows[ACTUAL].append((t, p.x, p.y, p.z))
@@ -129,7 +136,7 @@ def load_run(path, progress=None):
                 int(match.group(1)), [])
             target.append((t, v.x, v.y, v.z))
     learning_arrays = {}
-    for label, pairs in learning.items():
+    for label, pairs in (learning[LEARNING_STAMPED] or learning[LEARNING]).items():
         arr = np.asarray(pairs, dtype=float)
         learning_arrays[label] = (arr[:, 0], arr[:, 1])
     return RunData(

@@ -17,6 +17,27 @@ LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
 _LEVEL_NAMES = {v: k for k, v in LEVELS.items()}
 
 
+def unit_key(name, unit):
+    """
+    Return the /diagnostics key of a value with a unit: ``name [unit]``.
+
+    Every key with a physical value carries its unit this way (docs/interface.md);
+    counters, flags, text and dimensionless values have the bare name.
+    """
+    return f'{name} [{unit}]' if unit else name
+
+
+def find_value(values, name, default=None):
+    """Return the value of ``name`` in {key: value}, whatever unit its key carries."""
+    if name in values:
+        return values[name]
+    prefix = name + ' ['
+    for key, value in values.items():
+        if key.startswith(prefix) and key.endswith(']'):
+            return value
+    return default
+
+
 def level_of(status):
     """Return the DiagnosticStatus level (bytes) of 'OK'|'WARN'|'ERROR'."""
     return LEVELS[status]

@@ -31,16 +31,19 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
 
 from dlc_ros.ros import conversions
+from dlc_ros.ros.diagnostics import find_value
 from dlc_ros.ros.qos import COMMAND_QOS, TRAJECTORY_PUB_QOS
 from dlc_ros.tools.children import ChildError, Children, wait_until
 
 TRAJECTORY_TOPIC = '/dlc_controller/trajectory'
 SIM_TOPICS = ('/joint_states', '/tcp_pose_broadcaster/pose', '/clock', '/sim/jacobian',
-              '/diagnostics')
+              '/diagnostics', '/sim/markers')
 CONTROLLER_TOPICS = ('/forward_velocity_controller/commands', '/dlc_controller/desired_position',
-                     '/dlc_controller/tracking_error', '/dlc_controller/learning_state')
+                     '/dlc_controller/tracking_error', '/dlc_controller/learning_state',
+                     '/dlc_controller/learning_state_stamped', '/dlc_controller/markers')
 
 
 #: Message type of every contract topic but the trajectory (and the estimated errors).
@@ -50,7 +53,9 @@ TOPIC_TYPES = {'/joint_states': JointState, '/tcp_pose_broadcaster/pose': PoseSt
                '/forward_velocity_controller/commands': Float64MultiArray,
                '/dlc_controller/desired_position': PointStamped,
                '/dlc_controller/tracking_error': Vector3Stamped,
-               '/dlc_controller/learning_state': Float64MultiArray}
+               '/dlc_controller/learning_state': Float64MultiArray,
+               '/dlc_controller/learning_state_stamped': JointState,
+               '/sim/markers': MarkerArray, '/dlc_controller/markers': MarkerArray}
 ESTIMATED_ERROR_PREFIX = '/dlc_controller/estimated_error/'
 #: QoS of the placeholders: the one of every simulator and controller publisher (reliable,
 #: volatile, depth 10), so the recorder's request adapted to it matches the real publishers.
@@ -88,7 +93,7 @@ class Monitor:
         for st in msg.status:
             values = {kv.key: kv.value for kv in st.values}
             if st.name.startswith('sim'):
-                self.sim_time = float(values.get('sim_time', self.sim_time))
+                self.sim_time = float(find_value(values, 'sim_time', self.sim_time))
                 self.rtf = values.get('real_time_factor', self.rtf)
             elif st.name.startswith('dlc_controller'):
                 self.controller = values
@@ -197,7 +202,7 @@ def _follow(monitor, children, spec, log):
                              f'{spec["timeout"]:g} s (logs in {spec["log_dir"]})')
         if now >= next_print:
             c = monitor.controller
-            err = c.get('tracking_error_norm')
+            err = find_value(c, 'tracking_error_norm')
             err = f', |dx| {float(err) * 1e3:.2f} mm' if err else ''
             log(f'{spec["name"]}: sim {monitor.sim_time:6.1f} / {end:.1f} s '
                 f'(real-time factor {monitor.rtf or "?"}; controller {c.get("status", "?")}'

@@ -1,0 +1,47 @@
+"""
+What the controller draws on ``/dlc_controller/markers`` (MarkerArray, frame ``base``).
+
+At MARKER_RATE (Hz of the step stamps, the controller's clock): the desired
+point and the ellipsoid of the learned J_hat at the measured tool position
+(same scale as the simulator's true-J ellipsoid, dlc_ros.ros.markers).  The
+desired path of the active trajectory (at most PATH_POINTS points) when a
+trajectory is accepted and then once per PATH_PERIOD s, so a viewer joining
+or seeking in a recording finds it.
+"""
+
+from visualization_msgs.msg import MarkerArray
+
+from dlc_ros.ros import markers as mk
+from dlc_ros.ros.qos import COMMAND_QOS
+
+TOPIC = '/dlc_controller/markers'
+PATH_POINTS = 1000
+PATH_PERIOD = 1.0  # s
+PATH_WIDTH = 0.002  # m
+DESIRED_DIAMETER = 0.015  # m
+
+
+class ControllerMarkers:
+    """Publisher of the controller's markers (see module docstring)."""
+
+    def __init__(self, node):
+        self.pub = node.create_publisher(MarkerArray, TOPIC, COMMAND_QOS)
+        self._gate = mk.RateGate(mk.MARKER_RATE)
+        self._path_gate = mk.RateGate(1.0 / PATH_PERIOD)
+        self._path = None
+
+    def set_path(self, positions):
+        """Take the positions (N, 3) of a newly accepted trajectory; drawn at the next step."""
+        self._path = mk.decimate(positions, PATH_POINTS)
+        self._path_gate = mk.RateGate(1.0 / PATH_PERIOD)
+
+    def on_step(self, stamp, x, x_d, jacobian):
+        """Publish what is due at step ``stamp``: x, x_d (3,) m, J_hat (3, m)."""
+        t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if self._path is not None and self._path_gate.due(t_ns):
+            self.pub.publish(mk.array([mk.line_strip('desired_path', stamp, self._path,
+                                                     PATH_WIDTH)]))
+        if self._gate.due(t_ns):
+            self.pub.publish(mk.array([
+                mk.sphere('desired', stamp, x_d, DESIRED_DIAMETER),
+                mk.ellipsoid('jacobian_learned', stamp, x, jacobian)]))

@@ -1,0 +1,48 @@
+"""
+What the simulator draws on ``/sim/markers`` (visualization_msgs/MarkerArray, frame ``base``).
+
+The arm's links from forward kinematics of the robot description (the DH
+frames base, 1..n, tool0 as a line strip with a sphere per joint), the exact
+tool tip, its trail (the last ``trail_length`` tip positions, one per
+marker publication) and the ellipsoid of the true Jacobian of the default
+controlled joints (the one the controller's learned J_hat is compared with,
+dlc_ros.ros.markers).  No rclpy: the node calls :meth:`SimMarkers.build`.
+"""
+
+from collections import deque
+
+import numpy as np
+
+from dlc_ros.ros import markers as mk
+
+LINK_WIDTH = 0.035  # m
+JOINT_DIAMETER = 0.06  # m
+TOOL_DIAMETER = 0.02  # m
+TRAIL_WIDTH = 0.003  # m
+
+
+class SimMarkers:
+    """MarkerArray of the arm, tool trail and true-Jacobian ellipsoid."""
+
+    def __init__(self, robot, trail_length=150):
+        self.robot = robot
+        self.columns = robot.controlled_indices()
+        self.trail = deque(maxlen=max(int(trail_length), 1))
+
+    def reset_trail(self):
+        """Forget the trail (the arm was put back, e.g. ~/reset)."""
+        self.trail.clear()
+
+    def build(self, stamp, q, tip, jacobian):
+        """Return the MarkerArray for joint positions q (n,), tip (3,) and J (3, n)."""
+        origins = self.robot.link_frames(q)[:, :3, 3]
+        tip = np.asarray(tip, dtype=float)
+        self.trail.append(tip.copy())
+        J = np.asarray(jacobian, dtype=float)[:, self.columns]
+        return mk.array([
+            mk.line_strip('arm', stamp, origins, LINK_WIDTH),
+            mk.sphere_list('joints', stamp, origins[:-1], JOINT_DIAMETER),
+            mk.sphere('tool', stamp, tip, TOOL_DIAMETER),
+            mk.line_strip('trail', stamp, np.asarray(self.trail), TRAIL_WIDTH),
+            mk.ellipsoid('jacobian_true', stamp, tip, J),
+        ])
