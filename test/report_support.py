@@ -46,14 +46,14 @@ def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
     sink = McapSink(path, chunk_size=chunk_size, flush_period=0.2)
     qos = qos_yaml.profiles_to_yaml([QoSProfile(depth=10)])
     channels = {}
+    stamped = [('/dlc_controller/learning_state_stamped', 'sensor_msgs/msg/JointState')]
     for topic, type_name in [
             ('/dlc_controller/tracking_error', 'geometry_msgs/msg/Vector3Stamped'),
             ('/dlc_controller/desired_position', 'geometry_msgs/msg/PointStamped'),
             ('/tcp_pose_broadcaster/pose', 'geometry_msgs/msg/PoseStamped'),
             ('/dlc_controller/learning_state', 'std_msgs/msg/Float64MultiArray')] + [
             (f'/dlc_controller/estimated_error/l{m}', 'geometry_msgs/msg/Vector3Stamped')
-            for m in est] + ([('/dlc_controller/learning_state_stamped',
-                                'sensor_msgs/msg/JointState')] if plain_recorder else []):
+            for m in est] + (stamped if plain_recorder else []):
         channels[topic] = sink.add_channel(topic, type_name, msgdefs.full_definition(type_name),
                                            qos)
     if metadata:
