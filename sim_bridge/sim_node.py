@@ -29,7 +29,7 @@ Modes:
   state every 0.1 s so a late controller finds it.  Same commands in, same states out.
 
 Commands follow forward_velocity_controller: a message with the wrong
-length or a non-finite value is dropped whole (throttled error, WARN on
+length or a non-finite value is dropped whole (throttled WARN log and
 /diagnostics) and the last valid command is held; values beyond the joint
 speed limits (UR5e: pi rad/s) are clamped by the core.  Service ``~/reset``
 (std_srvs/Trigger) puts the arm back at ``initial_positions`` at rest,
@@ -160,9 +160,10 @@ class SimNode(Node):
         if cmd is None:
             self._counts['dropped'] += 1
             self._last_drop_reason = reason
-            self.get_logger().error(f'dropped command on {COMMAND_TOPIC}: {reason}; '
-                                    'holding the last valid command',
-                                    throttle_duration_sec=1.0)
+            # WARN like its /diagnostics entry (the arm holds the last valid command)
+            self.get_logger().warning(f'dropped command on {COMMAND_TOPIC}: {reason}; '
+                                      'holding the last valid command',
+                                      throttle_duration_sec=1.0)
         else:
             self.sim.set_velocity_command(cmd)
             self._counts['commands'] += 1

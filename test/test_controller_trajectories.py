@@ -132,3 +132,16 @@ def test_single_point_is_a_setpoint(rig):
     _accepted(node, 1)
     robot.send()
     np.testing.assert_allclose(_desired(robot), target, atol=1e-12)
+
+
+def test_rejection_is_logged_at_the_level_diagnostics_report(rig, capfd):
+    node, robot = rig
+    msg = _good(robot, tool0_position(robot.q) + [0.0, 0.0, 0.01])
+    _wrong_frame(msg)
+    robot.traj_pub.publish(msg)
+    wait_for(lambda: node.board.counter('rejected_trajectories') == 1, 5, 'the rejection')
+    # the level /diagnostics reports for the rejection (its last_event entry)
+    level = node.board.value('last_event').split(':')[0]
+    assert level == 'WARN'
+    lines = [ln for ln in capfd.readouterr().err.splitlines() if 'trajectory rejected' in ln]
+    assert lines and all(ln.startswith(f'[{level}]') for ln in lines), (level, lines)

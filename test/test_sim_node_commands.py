@@ -8,7 +8,7 @@ from sim_support import LockstepDriver, lockstep_node
 GOOD = [0.2, -0.1, 0.15, 0.0, 0.0, 0.1]
 
 
-def test_bad_commands_dropped_and_reported(ros):
+def test_bad_commands_dropped_and_reported(ros, capfd):
     """Invalid (NaN, wrong length) commands: the node keeps stepping with the last good one."""
     driver = LockstepDriver(ros)
     diags = Collector()
@@ -38,6 +38,9 @@ def test_bad_commands_dropped_and_reported(ros):
     status = wait_for(warned, 10.0, 'WARN diagnostics about dropped commands')
     values = {kv.key: kv.value for kv in status.values}
     assert int(values['commands_dropped' if 'commands_dropped' in values else 'dropped']) >= 1
+    # logged at the level /diagnostics reports
+    logged = [ln for ln in capfd.readouterr().err.splitlines() if 'dropped command' in ln]
+    assert logged and all(ln.startswith('[WARN]') for ln in logged), logged
 
 
 def test_optional_command_timeout_zeroes_velocity(ros):

@@ -209,8 +209,9 @@ class ControllerNode(WeightsServices, Node):
         arr = cv.trajectory_arrays(msg)
         ok, reason = validate_trajectory(**arr.validation_args())
         if not ok:
-            self.get_logger().error(f'trajectory rejected: {reason}; keeping current motion',
-                                    throttle_duration_sec=1.0)
+            # WARN like its /diagnostics entry: the node carries on with the current motion
+            self.get_logger().warning(f'trajectory rejected: {reason}; keeping current motion',
+                                      throttle_duration_sec=1.0)
             self.board.event('WARN', f'trajectory rejected: {reason}', 'rejected_trajectories')
             self.board.put('last_rejected_trajectory', reason)
             return

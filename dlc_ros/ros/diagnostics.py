@@ -88,6 +88,11 @@ class StatusBoard:
         with self._lock:
             self._values[key] = value
 
+    def value(self, key, default=None):
+        """Return the free value ``key`` (e.g. 'last_event'), or ``default``."""
+        with self._lock:
+            return self._values.get(key, default)
+
     @property
     def status(self):
         """Return the current (status, reason)."""
