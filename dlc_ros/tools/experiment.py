@@ -4,6 +4,7 @@ Run the paper's experiment in simulation (executable ``experiment``).
 ::
 
     experiment [--variant region|tracking|both] [--laps N] [--period T] [--out DIR]
+               (default DIR: a new runs/<UTC time>, runs/latest links to it)
                [--mode lockstep|realtime] [--weights FILE] [--no-learning] [--config YAML]
 
 Section 4 of Matsuno and Cheah, end to end over ROS 2: pre-train near home
@@ -30,6 +31,7 @@ from dlc_ros.tools import experiment_summary as summ
 from dlc_ros.resources import config_file, ResourceError
 from dlc_ros.tools import experiment_config
 from dlc_ros.tools.children import ChildError
+from dlc_ros.tools.run_dirs import new_run_dir
 from dlc_ros.trajectory import compose, shapes
 from dlc_ros.robots import ur5e as kin
 
@@ -136,7 +138,8 @@ def build_parser():
     p.add_argument('--laps', type=int, default=3, help='lemniscate laps (default 3)')
     p.add_argument('--period', type=float, default=shapes.PAPER_PERIOD,
                    help='lap period T, s (default 20)')
-    p.add_argument('--out', default='runs/latest', help='run folder (default runs/latest)')
+    p.add_argument('--out', help='run folder (default: a new runs/<UTC time>, with '
+                   'runs/latest linking to it; old runs are kept)')
     p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
                    help='simulator mode (default lockstep: faster than real time)')
     p.add_argument('--weights', help='pre-trained weights file (default: DIR/pretrained.npz, '
@@ -154,6 +157,8 @@ def main(argv=None):
     if args.laps < 1 or not args.period > 0.0:
         print('experiment: need --laps >= 1 and --period > 0', file=sys.stderr)
         return 2
+    if args.out is None:
+        args.out = new_run_dir('runs')
     os.makedirs(args.out, exist_ok=True)
 
     def log(text):
