@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from dlc_ros import contract
 from dlc_ros.ros.domain import ros_domain
 from sim_bridge.sim_core import ArmSim
 
@@ -76,8 +77,7 @@ def node_rtf(seconds=5.0, publish_rate=500.0, warmup=1.0, startup_timeout=30.0):
         rclpy.init(context=ctx, domain_id=did)
         try:
             node = rclpy.create_node('sim_bench_responder', context=ctx)
-            pub = node.create_publisher(Float64MultiArray,
-                                        '/forward_velocity_controller/commands', 10)
+            pub = node.create_publisher(Float64MultiArray, contract.COMMANDS, 10)
             cmd = Float64MultiArray(data=[0.05, -0.05, 0.05, 0.0, 0.0, 0.0])
             samples = []
 
@@ -86,7 +86,7 @@ def node_rtf(seconds=5.0, publish_rate=500.0, warmup=1.0, startup_timeout=30.0):
                 st = msg.header.stamp
                 samples.append((time.perf_counter(), st.sec + st.nanosec * 1e-9))
 
-            node.create_subscription(JointState, '/joint_states', on_state,
+            node.create_subscription(JointState, contract.JOINT_STATES, on_state,
                                      qos_profile_sensor_data)
             executor = SingleThreadedExecutor(context=ctx)
             executor.add_node(node)

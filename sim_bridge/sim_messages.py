@@ -16,10 +16,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-BASE_FRAME = 'base'
+from dlc_ros.ros.diagnostics import LEVELS
 
-LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
-          'ERROR': DiagnosticStatus.ERROR}
+BASE_FRAME = 'base'
 
 
 def stamp(nanoseconds):
@@ -101,10 +100,12 @@ def parse_command(msg, size):
     return list(data), ''
 
 
-def diagnostics(t, name, level, message, values, hardware_id):
-    """Return a DiagnosticArray with one status; values is a dict str -> object."""
+def diagnostics(t, name, code, message, values, hardware_id):
+    """Return a DiagnosticArray with one status (a contract Status code); values: str -> object."""
+    level = code.level
     status = DiagnosticStatus(level=LEVELS[level], name=name, message=message,
                               hardware_id=hardware_id)
+    values = dict(status_code=code.name, **values)
     status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
     out = DiagnosticArray()
     out.header.stamp = t

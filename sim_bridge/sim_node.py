@@ -46,14 +46,15 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import SetParametersResult
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from dlc_ros import contract
 from dlc_ros.cli import parse
 from dlc_ros.ros import markers as mk
 from dlc_ros.ros.diagnostics import unit_key
+from dlc_ros.ros import topics
 from dlc_ros.ros.spin import spin_until_shutdown
 from sim_bridge import sensor_model
 from sim_bridge import sim_messages as sm
@@ -62,8 +63,7 @@ from sim_bridge.sim_markers import SimMarkers
 from sim_bridge.sim_params import check, sensor_settings
 from sim_bridge.sim_ros_params import declare_all
 
-COMMAND_TOPIC = '/forward_velocity_controller/commands'
-MARKERS_TOPIC = '/sim/markers'
+COMMAND_TOPIC = contract.COMMANDS
 MAX_CATCH_UP = 5
 REPUBLISH_PERIOD = 0.1  # s, initial state re-sent until a controller answers
 
@@ -85,13 +85,14 @@ class SimNode(Node):
         self._drop_rng = np.random.default_rng(self.p['seed'] + 1)
         self.lockstep = self.p['mode'] == 'lockstep'
         self._group = MutuallyExclusiveCallbackGroup()
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self._pub_js = self.create_publisher(sm.JointState, '/joint_states', qos)
-        self._pub_pose = self.create_publisher(sm.PoseStamped, '/tcp_pose_broadcaster/pose', qos)
-        self._pub_clock = self.create_publisher(sm.Clock, '/clock', qos)
-        self._pub_jac = self.create_publisher(sm.Float64MultiArray, '/sim/jacobian', qos)
-        self._pub_diag = self.create_publisher(sm.DiagnosticArray, '/diagnostics', qos)
-        self._pub_markers = self.create_publisher(mk.MarkerArray, MARKERS_TOPIC, qos)
+        # Every output reliable (contract QoS 'command'): a reliable publisher
+        # also serves the controller's best-effort sensor subscriptions.
+        self._pub_js = topics.publisher(self, contract.JOINT_STATES)
+        self._pub_pose = topics.publisher(self, contract.POSE)
+        self._pub_clock = topics.publisher(self, contract.CLOCK)
+        self._pub_jac = topics.publisher(self, contract.SIM_JACOBIAN)
+        self._pub_diag = topics.publisher(self, contract.DIAGNOSTICS)
+        self._pub_markers = topics.publisher(self, contract.SIM_MARKERS)
         self._markers = SimMarkers(self.sim.robot, self.p['marker_trail_length'])
         self._marker_gate = mk.RateGate(self.p['marker_rate'])
         self._msg_js = sm.new_joint_state(self.sim.joint_names)
@@ -104,7 +105,8 @@ class SimNode(Node):
         self._got_command = False
         self._last_command_step = 0
         self._timed_out = False
-        self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command, qos,
+        self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command,
+                                 topics.profile(COMMAND_TOPIC.qos),
                                  callback_group=self._group)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=self._group)
         self._diag_wall = (time.monotonic(), 0)
@@ -253,17 +255,17 @@ class SimNode(Node):
         self._diag_wall = (now, steps)
         new = {k: v - self._window[k] for k, v in self._counts.items()}
         self._window = dict(self._counts)
-        level, message = status_of(new, self._last_drop_reason, self._timed_out)
+        code, message = status_of(new, self._last_drop_reason, self._timed_out)
         values = {'mode': self.p['mode'], unit_key('sim_time', 's'): f'{self.sim.time:.6f}',
                   'real_time_factor': f'{rtf:.3f}', **self._counts,
                   unit_key('command', 'rad/s'): np.array2string(self.sim.command, precision=4)}
         self._pub_diag.publish(sm.diagnostics(
-            sm.stamp(steps * self._period_ns), f'sim: {self.p["robot"]}', level, message,
+            sm.stamp(steps * self._period_ns), f'sim: {self.p["robot"]}', code, message,
             values, f'mujoco_{self.p["robot"]}'))
 
 
 def status_of(new, drop_reason, timed_out):
-    """Return (level, message) for the counts ``new`` of the last window."""
+    """Return (contract Status code, message) for the counts ``new`` of the last window."""
     reasons = []
     if new['dropped']:
         reasons.append(f'{new["dropped"]} invalid command(s) dropped ({drop_reason})')
@@ -274,8 +276,8 @@ def status_of(new, drop_reason, timed_out):
     if new['overruns']:
         reasons.append(f'{new["overruns"]} realtime overrun(s)')
     if reasons:
-        return 'WARN', '; '.join(reasons)
-    return 'OK', 'running'
+        return contract.Status.SIM_WARNING, '; '.join(reasons)
+    return contract.Status.SIM_RUNNING, contract.Status.SIM_RUNNING.text
 
 
 def main(argv=None):

@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 
+from dlc_ros import contract
 from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.pretrained import pretrained_weights
 from dlc_ros.core.config import ControllerConfig
@@ -59,16 +60,13 @@ class _Probe:
     """Arrival times of joint states (with stamps) and commands."""
 
     def __init__(self, ctx):
-        from rclpy.qos import qos_profile_sensor_data
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64MultiArray
         import rclpy
+        from dlc_ros.ros import topics
         self.node = rclpy.create_node('dlc_benchmark_probe', context=ctx)
         self.states, self.commands = [], []
-        self.node.create_subscription(JointState, '/joint_states', self._on_state,
-                                      qos_profile_sensor_data)
-        self.node.create_subscription(Float64MultiArray, '/forward_velocity_controller/commands',
-                                      self._on_command, qos_profile_sensor_data)
+        sensor = topics.profile('sensor')
+        topics.subscription(self.node, contract.JOINT_STATES, self._on_state, sensor)
+        topics.subscription(self.node, contract.COMMANDS, self._on_command, sensor)
 
     def _on_state(self, msg):
         st = msg.header.stamp

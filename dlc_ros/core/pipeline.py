@@ -34,12 +34,13 @@ import math
 
 import numpy as np
 
+from dlc_ros.contract import Level
 from dlc_ros.core.config import ConfigError, ControllerConfig
 from dlc_ros.core.error_functions import kp_ramp
 from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv, input_problem,
                                  scale_to_velocity_limit, step_inputs)
 
-OK, WARN, ERROR = 'OK', 'WARN', 'ERROR'
+OK, WARN, ERROR = Level.OK, Level.WARN, Level.ERROR
 
 #: Capabilities (``StepPipeline.capabilities``).
 WEIGHTS_FILE = 'weights_file'      # save(path, metadata) / load(path)

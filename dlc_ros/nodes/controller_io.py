@@ -16,21 +16,14 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from dlc_ros.contract import (COMMANDS, DESIRED, DIAGNOSTICS, estimated_error, JOINT_STATES,
+                              LEARNING_STATE, LEARNING_STATE_STAMPED, POSE, SIM_JACOBIAN,
+                              Status, TRACKING_ERROR, TRAJECTORY)
 from dlc_ros.nodes.controller_markers import ControllerMarkers
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros.qos import COMMAND_QOS, SENSOR_QOS, TRAJECTORY_SUB_QOS
 
 FRAME = 'base'
-JOINT_STATES = '/joint_states'
-POSE = '/tcp_pose_broadcaster/pose'
-COMMANDS = '/forward_velocity_controller/commands'
-TRAJECTORY = '/dlc_controller/trajectory'
-DESIRED = '/dlc_controller/desired_position'
-TRACKING_ERROR = '/dlc_controller/tracking_error'
-ESTIMATED_ERROR = '/dlc_controller/estimated_error/l{}'
-LEARNING_STATE = '/dlc_controller/learning_state'
-LEARNING_STATE_STAMPED = '/dlc_controller/learning_state_stamped'
-SIM_JACOBIAN = '/sim/jacobian'
 
 
 class ControllerIO:
@@ -58,13 +51,13 @@ class ControllerIO:
         self.cmd = node.create_publisher(Float64MultiArray, COMMANDS, COMMAND_QOS)
         self.desired = node.create_publisher(PointStamped, DESIRED, COMMAND_QOS)
         self.error = node.create_publisher(Vector3Stamped, TRACKING_ERROR, COMMAND_QOS)
-        self.estimated = [node.create_publisher(Vector3Stamped, ESTIMATED_ERROR.format(i + 1),
+        self.estimated = [node.create_publisher(Vector3Stamped, estimated_error(i + 1),
                                                 COMMAND_QOS) for i in range(num_modules)]
         self.state = node.create_publisher(Float64MultiArray, LEARNING_STATE, COMMAND_QOS)
         self.state_stamped = node.create_publisher(JointState, LEARNING_STATE_STAMPED,
                                                    COMMAND_QOS)
         self.markers = ControllerMarkers(node)
-        self.diag = node.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
+        self.diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS, COMMAND_QOS)
         node.create_subscription(JointState, JOINT_STATES, self._guard(node.on_joint_state),
                                  SENSOR_QOS)
         node.create_subscription(PoseStamped, POSE, self._guard(node.on_pose), SENSOR_QOS)
@@ -86,7 +79,7 @@ class ControllerIO:
             except Exception as exc:  # noqa: BLE001 - bad input must never end the node
                 reason = f'internal error in {fn.__name__}: {type(exc).__name__}: {exc}'
                 self.node.get_logger().error(reason, throttle_duration_sec=1.0)
-                self.node.board.event('ERROR', reason, 'internal_errors')
+                self.node.board.event(Status.INTERNAL_ERROR, reason, 'internal_errors')
                 self.publish_command([0.0] * len(self.node.joints))
         return callback
 

@@ -11,10 +11,11 @@ or seeking in a recording finds it.
 
 from visualization_msgs.msg import MarkerArray
 
+from dlc_ros.contract import CONTROLLER_MARKERS
 from dlc_ros.ros import markers as mk
 from dlc_ros.ros.qos import COMMAND_QOS
 
-TOPIC = '/dlc_controller/markers'
+TOPIC = CONTROLLER_MARKERS
 PATH_POINTS = 1000
 PATH_PERIOD = 1.0  # s
 PATH_WIDTH = 0.002  # m

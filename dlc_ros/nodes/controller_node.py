@@ -45,6 +45,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from dlc_ros.cli import parse
+from dlc_ros.contract import Level, Status
 from dlc_ros.core.pipeline import LEARNING
 from dlc_ros.core.pose_matching import PoseMatcher
 from dlc_ros.nodes import controller_choice as choice
@@ -53,7 +54,7 @@ from dlc_ros.nodes.controller_services import WeightsServices
 from dlc_ros.ros import controller_params as cp
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros import parameters
-from dlc_ros.ros.diagnostics import StatusBoard, unit_key
+from dlc_ros.ros.diagnostics import resolve, StatusBoard, unit_key
 from dlc_ros.ros.spin import spin_until_stopped, StopOnSignal
 from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
@@ -84,7 +85,7 @@ class ControllerNode(WeightsServices, Node):
         title = 'deep Jacobian' if self.kind == 'deep' else f'{self.kind} baseline'
         self.board = StatusBoard(f'{self.get_name()}: {title} controller',
                                  self.p['hardware_id'])
-        self.board.set('WARN', 'waiting for joint states')
+        self.board.set(Status.WAITING_FOR_JOINT_STATES)
         self.tracker = DesiredTracker()
         self.paused = False
         self._primed = False
@@ -136,7 +137,7 @@ class ControllerNode(WeightsServices, Node):
                                     throttle_duration_sec=1.0)
             # an event, not the status: the steps on the last valid pose set that (OK, or
             # WARN once it is older than pose_max_age), which /diagnostics must keep showing
-            self.board.event('ERROR', reason, 'rejected_poses')
+            self.board.event(Status.REJECTED_POSE, reason, 'rejected_poses')
             with self._lock:
                 pending, self._pending_js = self._pending_js, None
                 if pending is not None:
@@ -165,9 +166,10 @@ class ControllerNode(WeightsServices, Node):
             self._stamp = msg.header.stamp
             q, qdot, reason = cv.joint_state_arrays(msg, self.controlled)
             if reason:
-                return self._fault('ERROR', reason, 'rejected_joint_states')
+                return self._fault(Status.REJECTED_JOINT_STATE, reason, 'rejected_joint_states')
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
-                return self._fault('ERROR', 'non-finite joint position or velocity',
+                return self._fault(Status.REJECTED_JOINT_STATE,
+                                   'non-finite joint position or velocity',
                                    'rejected_joint_states')
             t = cv.stamp_to_sec(msg.header.stamp)
             first = self._last_t is None
@@ -175,7 +177,8 @@ class ControllerNode(WeightsServices, Node):
             if not first and dt == 0.0:
                 return self._repeated_state()
             if not first and dt < self.p['dt_min']:
-                return self._fault('WARN', f'dt = {dt:.3g} s < dt_min = {self.p["dt_min"]} '
+                return self._fault(Status.DT_TOO_SMALL,
+                                   f'dt = {dt:.3g} s < dt_min = {self.p["dt_min"]} '
                                    '(stamp repeated or backwards)', 'rejected_dt')
             if self._pending_js is not None:
                 # the pose for the previous state never came: step it with the latest one
@@ -184,10 +187,11 @@ class ControllerNode(WeightsServices, Node):
             self._last_t = t
             if first:
                 self._primed = False
-                return self._zero_out('OK', 'first joint state received')
+                return self._zero_out(Status.FIRST_JOINT_STATE)
             if dt > self.p['dt_max']:
                 self._primed = False
-                return self._fault('WARN', f'dt = {dt:.3g} s > dt_max = {self.p["dt_max"]}: '
+                return self._fault(Status.DT_TOO_LARGE,
+                                   f'dt = {dt:.3g} s > dt_max = {self.p["dt_max"]}: '
                                    'step skipped, observers reset', 'rejected_dt')
             if self.matcher is not None:
                 return self._control_matched(t, msg.header.stamp, q, qdot, dt)
@@ -202,7 +206,7 @@ class ControllerNode(WeightsServices, Node):
             reason = self.sim_jacobian.update(msg.data)
         if reason:
             self.get_logger().error(f'{reason}: message dropped', throttle_duration_sec=1.0)
-            self.board.event('ERROR', reason, 'rejected_jacobians')
+            self.board.event(Status.REJECTED_JACOBIAN, reason, 'rejected_jacobians')
 
     def on_trajectory(self, msg):
         """Validate a desired trajectory (DESIGN.md 2.1); accept it or keep the current one."""
@@ -212,7 +216,8 @@ class ControllerNode(WeightsServices, Node):
             # WARN like its /diagnostics entry: the node carries on with the current motion
             self.get_logger().warning(f'trajectory rejected: {reason}; keeping current motion',
                                       throttle_duration_sec=1.0)
-            self.board.event('WARN', f'trajectory rejected: {reason}', 'rejected_trajectories')
+            self.board.event(Status.REJECTED_TRAJECTORY, f'trajectory rejected: {reason}',
+                             'rejected_trajectories')
             self.board.put('last_rejected_trajectory', reason)
             return
         with self._lock:
@@ -242,33 +247,34 @@ class ControllerNode(WeightsServices, Node):
         every check passed (no new pose to step on).
         """
         if self._pose is None:
-            return self._zero_out('WARN', 'no pose received yet')
+            return self._zero_out(Status.NO_POSE)
         x, t_pose = self._pose
         age = t - t_pose
         if age > self.p['pose_max_age']:
             self._primed = False
-            return self._zero_out('WARN', f'pose is {age:.3g} s older than the joint state '
+            return self._zero_out(Status.STALE_POSE,
+                                  f'pose is {age:.3g} s older than the joint state '
                                   f'(pose_max_age = {self.p["pose_max_age"]})')
         if self.paused:
             self._primed = False
-            return self._zero_out('OK', 'paused')
+            return self._zero_out(Status.PAUSED)
         desired = self.tracker.sample(t, x)
         if desired is None:
             self._primed = False
-            return self._zero_out('OK', 'idle: no trajectory received, holding position')
+            return self._zero_out(Status.IDLE)
         x_d, xdot_d, t_traj, phase = desired
         if t_error is not None:
             x_d = self.tracker.sample(t_error, x)[0]
         if self.sim_jacobian is not None and not self.sim_jacobian.ready:
             self.get_logger().warning('known_jacobian: no /sim/jacobian received yet: zero '
                                       'velocity commanded', throttle_duration_sec=1.0)
-            return self._zero_out('WARN', 'known_jacobian: no /sim/jacobian received yet')
+            return self._zero_out(Status.NO_SIM_JACOBIAN)
         if self._seed is not None:
             choice.seed_estimate(self.core, self._seed, q)
             self._seed = None
         if hold:
             if not self._primed:
-                return self._zero_out('OK', 'waiting for the next pose')
+                return self._zero_out(Status.WAITING_FOR_POSE)
             self.io.republish_command()
             return
         if not self._primed:
@@ -281,7 +287,7 @@ class ControllerNode(WeightsServices, Node):
             self.get_logger().error(f'control step failed: {reason}',
                                     throttle_duration_sec=1.0)
             self.board.count('failed_steps')
-            return self._zero_out('ERROR', reason)
+            return self._zero_out(Status.STEP_FAILED, reason)
         cmd = self._zero.copy()
         cmd[self._cmd_index] = res.qdot
         self.io.publish_step(stamp, cmd, x_d, res)
@@ -294,7 +300,7 @@ class ControllerNode(WeightsServices, Node):
         self.board.set(res.status, f'{text}: {res.reason}' if res.reason else text)
 
     # --------------------------------------------------------------- helpers
-    def _zero_out(self, status, reason):
+    def _zero_out(self, status, reason=None):
         """Publish a zero command and set the status."""
         self.io.publish_command(self._zero)
         self.board.set(status, reason)
@@ -302,7 +308,7 @@ class ControllerNode(WeightsServices, Node):
     def _fault(self, status, reason, counter):
         """Zero command, status, counted event and a throttled log for a rejected input."""
         # one call site per severity: rclpy refuses a throttled site changing severity
-        if status == 'ERROR':
+        if resolve(status)[0] == Level.ERROR:
             self.get_logger().error(f'{reason}: zero velocity commanded',
                                     throttle_duration_sec=1.0)
         else:
@@ -327,7 +333,7 @@ class ControllerNode(WeightsServices, Node):
             return
         reason = 'repeated joint state stamp (dt = 0 < dt_min): ignored, last command stands'
         self.get_logger().warning(reason, throttle_duration_sec=1.0)
-        self.board.event('WARN', reason, 'rejected_dt')
+        self.board.event(Status.DT_TOO_SMALL, reason, 'rejected_dt')
 
     def _watchdog(self):
         now = time.monotonic()
@@ -347,7 +353,7 @@ class ControllerNode(WeightsServices, Node):
             if self.matcher is not None:
                 self.matcher.reset()
             self.board.count('watchdog_zeros')
-            self._zero_out('WARN', f'{reason}: zero velocity (watchdog)')
+            self._zero_out(Status.INPUT_TIMEOUT, f'{reason}: zero velocity (watchdog)')
 
     def _publish_diagnostics(self):
         stamp = self._stamp if self._stamp is not None else self.get_clock().now().to_msg()

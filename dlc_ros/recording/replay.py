@@ -19,11 +19,12 @@ A truncated recording plays up to its last complete chunk.
 import threading
 import time
 
+from dlc_ros.contract import CLOCK
 from dlc_ros.recording import msgdefs
 from dlc_ros.recording import qos_yaml
 from dlc_ros.recording.reader import read_recording
 
-CLOCK_TOPIC = '/clock'
+CLOCK_TOPIC = CLOCK
 
 
 class Replayer:

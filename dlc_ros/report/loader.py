@@ -13,19 +13,19 @@ time for a recorder without ``use_sim_time``) only for older recordings.
 """
 
 from dataclasses import dataclass, field
-import re
 
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
+from dlc_ros import contract
 from dlc_ros.recording.reader import iter_messages, Recording
 
-TRACKING = '/dlc_controller/tracking_error'
-DESIRED = '/dlc_controller/desired_position'
-ACTUAL = '/tcp_pose_broadcaster/pose'
-LEARNING = '/dlc_controller/learning_state'
-LEARNING_STAMPED = '/dlc_controller/learning_state_stamped'
-ESTIMATED_RE = re.compile(r'^/dlc_controller/estimated_error/l(\d+)$')
+TRACKING = contract.TRACKING_ERROR
+DESIRED = contract.DESIRED
+ACTUAL = contract.POSE
+LEARNING = contract.LEARNING_STATE
+LEARNING_STAMPED = contract.LEARNING_STATE_STAMPED
+ESTIMATED_RE = contract.ESTIMATED_ERROR_RE
 METADATA_NAME = 'dlc_ros'
 
 

@@ -1,7 +1,9 @@
 """
 Status bookkeeping for a node's ``/diagnostics`` entry (DESIGN.md section 2).
 
-:class:`StatusBoard` keeps the current status (OK/WARN/ERROR + reason), the
+:class:`StatusBoard` keeps the current status (a
+:class:`dlc_ros.contract.Status` code, or a bare level OK/WARN/ERROR, with
+its reason), the
 worst event since the last publish (so a single rejected message between two
 ~2 Hz publishes still shows up), named counters and free key/values, and
 renders them as a ``diagnostic_msgs/DiagnosticArray``.  Thread-safe.
@@ -11,10 +13,11 @@ import threading
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-#: Status vocabulary of the core's StepResult, mapped to DiagnosticStatus levels.
-LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
-          'ERROR': DiagnosticStatus.ERROR}
-_LEVEL_NAMES = {v: k for k, v in LEVELS.items()}
+from dlc_ros.contract import Level, Status
+
+#: contract.Level, mapped to DiagnosticStatus levels (bytes).
+LEVELS = {Level.OK: DiagnosticStatus.OK, Level.WARN: DiagnosticStatus.WARN,
+          Level.ERROR: DiagnosticStatus.ERROR}
 
 
 def unit_key(name, unit):
@@ -38,9 +41,16 @@ def find_value(values, name, default=None):
     return default
 
 
-def level_of(status):
-    """Return the DiagnosticStatus level (bytes) of 'OK'|'WARN'|'ERROR'."""
-    return LEVELS[status]
+def resolve(status, reason=None):
+    """
+    Return (Level, reason, Status code) of a status given as a code or a level.
+
+    A :class:`Status` code brings its level (and its text when ``reason`` is
+    empty); a bare level ('OK'|'WARN'|'ERROR', a core step's status) maps to
+    the step codes (:meth:`Status.of_step`).
+    """
+    code = status if isinstance(status, Status) else Status.of_step(Level(status))
+    return code.level, reason or code.text, code
 
 
 class StatusBoard:
@@ -50,19 +60,23 @@ class StatusBoard:
         self.name = name
         self.hardware_id = hardware_id
         self._lock = threading.Lock()
-        self._status = ('OK', 'starting')
+        self._status = (Level.OK, Status.STARTING.text)
+        self._code = Status.STARTING
         self._worst = None
         self._counters = {}
         self._values = {}
 
-    def set(self, status, reason):
-        """Set the current status ('OK'|'WARN'|'ERROR') and its reason."""
+    def set(self, status, reason=None):
+        """Set the current status (a Status code or a level) and its reason."""
+        level, reason, code = resolve(status, reason)
         with self._lock:
-            self._status = (status, reason)
-            self._note(status, reason)
+            self._status = (level, reason)
+            self._code = code
+            self._note(level, reason)
 
-    def event(self, status, reason, counter=None):
+    def event(self, status, reason=None, counter=None):
         """Record a transient event, such as a rejected message, keeping the status."""
+        status, reason, _ = resolve(status, reason)
         with self._lock:
             self._note(status, reason)
             if counter:
@@ -111,7 +125,9 @@ class StatusBoard:
             worst = self._worst if self._worst else cur
             shown = worst if LEVELS[worst[0]] > LEVELS[cur[0]] else cur
             self._worst = None
-            values = [KeyValue(key='status', value=cur[0]), KeyValue(key='reason', value=cur[1])]
+            values = [KeyValue(key='status', value=str(cur[0])),
+                      KeyValue(key='status_code', value=self._code.name),
+                      KeyValue(key='reason', value=cur[1])]
             values += [KeyValue(key=k, value=str(v)) for k, v in sorted(self._values.items())]
             values += [KeyValue(key=k, value=str(v)) for k, v in sorted(self._counters.items())]
         st = DiagnosticStatus(level=LEVELS[shown[0]], name=self.name, message=shown[1],

@@ -82,7 +82,7 @@ def ensure_weights(args, log):
 
 def session_spec(args, variant, weights, plan, num_modules):
     """Return the run_session spec of one variant."""
-    from dlc_ros.tools.experiment_session import contract_topics
+    from dlc_ros.contract import contract_topics
     run_dir = os.path.abspath(os.path.join(args.out, variant))
     os.makedirs(run_dir, exist_ok=True)
     mcap = os.path.join(run_dir, 'run.mcap')

@@ -23,56 +23,22 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
-from visualization_msgs.msg import MarkerArray
 
+from dlc_ros import contract
+from dlc_ros.contract import DIAGNOSTICS, Level, TRAJECTORY
 from dlc_ros.ros import conversions
 from dlc_ros.ros.diagnostics import find_value
 from dlc_ros.ros.qos import COMMAND_QOS, TRAJECTORY_PUB_QOS
+from dlc_ros.ros.topics import message_type
 from dlc_ros.tools.children import ChildError, Children, wait_until
 
-TRAJECTORY_TOPIC = '/dlc_controller/trajectory'
-SIM_TOPICS = ('/joint_states', '/tcp_pose_broadcaster/pose', '/clock', '/sim/jacobian',
-              '/diagnostics', '/sim/markers')
-CONTROLLER_TOPICS = ('/forward_velocity_controller/commands', '/dlc_controller/desired_position',
-                     '/dlc_controller/tracking_error', '/dlc_controller/learning_state',
-                     '/dlc_controller/learning_state_stamped', '/dlc_controller/markers')
-
-
-#: Message type of every contract topic but the trajectory (and the estimated errors).
-TOPIC_TYPES = {'/joint_states': JointState, '/tcp_pose_broadcaster/pose': PoseStamped,
-               '/clock': Clock, '/sim/jacobian': Float64MultiArray,
-               '/diagnostics': DiagnosticArray,
-               '/forward_velocity_controller/commands': Float64MultiArray,
-               '/dlc_controller/desired_position': PointStamped,
-               '/dlc_controller/tracking_error': Vector3Stamped,
-               '/dlc_controller/learning_state': Float64MultiArray,
-               '/dlc_controller/learning_state_stamped': JointState,
-               '/sim/markers': MarkerArray, '/dlc_controller/markers': MarkerArray}
-ESTIMATED_ERROR_PREFIX = '/dlc_controller/estimated_error/'
 #: QoS of the placeholders: the one of every simulator and controller publisher (reliable,
 #: volatile, depth 10), so the recorder's request adapted to it matches the real publishers.
 PLACEHOLDER_QOS = COMMAND_QOS
-
-
-def topic_type(topic):
-    """Return the message class of contract topic ``topic`` (not the trajectory)."""
-    if topic.startswith(ESTIMATED_ERROR_PREFIX):
-        return Vector3Stamped
-    return TOPIC_TYPES[topic]
-
-
-def contract_topics(num_modules):
-    """Return every topic of DESIGN.md section 2 for a network with ``num_modules`` modules."""
-    est = tuple(f'{ESTIMATED_ERROR_PREFIX}l{i + 1}' for i in range(num_modules))
-    return SIM_TOPICS + CONTROLLER_TOPICS + est + (TRAJECTORY_TOPIC,)
 
 
 class Monitor:
@@ -80,14 +46,14 @@ class Monitor:
 
     def __init__(self, context):
         self.node = rclpy.create_node('dlc_experiment', context=context)
-        self.pub = self.node.create_publisher(MultiDOFJointTrajectory, TRAJECTORY_TOPIC,
+        self.pub = self.node.create_publisher(MultiDOFJointTrajectory, TRAJECTORY,
                                               TRAJECTORY_PUB_QOS)
         self.sim_time = 0.0
         self.rtf = None
         self.controller = {}
         self.controller_errors = []
         self.placeholders = {}
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diag, 10)
 
     def _on_diag(self, msg):
         for st in msg.status:
@@ -97,12 +63,13 @@ class Monitor:
                 self.rtf = values.get('real_time_factor', self.rtf)
             elif st.name.startswith('dlc_controller'):
                 self.controller = values
-                if values.get('status') == 'ERROR':
+                if values.get('status') == Level.ERROR:
                     self.controller_errors.append(values.get('reason', ''))
 
     def announce(self, topics):
         """Offer ``topics`` (contract names) by placeholder publishers that never publish."""
-        self.placeholders = {t: self.node.create_publisher(topic_type(t), t, PLACEHOLDER_QOS)
+        self.placeholders = {t: self.node.create_publisher(message_type(contract.topic(t)), t,
+                                                           PLACEHOLDER_QOS)
                              for t in topics}
 
     def has_real_publisher(self, topic):
@@ -149,7 +116,7 @@ def run_session(spec, log=print):
     t_wall = time.monotonic()
     try:
         monitor.publish_plan(spec['plan'], spec['start'])
-        topics = [t for t in spec['topics'] if t != TRAJECTORY_TOPIC]
+        topics = [t for t in spec['topics'] if t != TRAJECTORY]
         monitor.announce(topics)
         up = spec['startup_timeout']
         # no use_sim_time: the recorder's discovery timer must run before /clock exists
