@@ -26,7 +26,8 @@ CASES = {
     'region_damped_scaled': ('region', dict(damping_sigma_threshold=5.0,
                                             max_joint_velocity=0.05, weight_step='euler')),
     'region_bounded': ('region', dict(weight_step='bounded', weight_rate_limit=1.0)),
-    'tracking_bounded': ('tracking', dict(weight_step='bounded', alpha_tracking_output=50.0)),
+    'tracking_bounded': ('tracking', dict(weight_step='bounded', alpha_tracking_output=50.0,
+                                          weight_rate_limit=100.0)),
 }
 
 REFERENCE = {

@@ -178,9 +178,10 @@ def test_bounded_step_moves_each_layer_less_than_gain_times_limit(seed):
 
 
 def test_bounded_step_equals_euler_to_first_order():
+    """With alpha |f| << nu (m ~ 1) the bounded step is the Euler step to first order in g."""
     net, q, qdot, e_mod, E = _setup(6)
     cache = net.forward(q)
-    cfg = _all_gains(1.0, 0.5)
+    cfg = _all_gains(1.0, 0.5, weight_rate_limit=1e6)
     for gain in (1e-3, 1e-5):
         eu = euler_step(net, cache, qdot, 1e-3 * e_mod, 1e-3 * E, cfg, gain)
         bo = bounded_step(net, cache, qdot, 1e-3 * e_mod, 1e-3 * E, cfg, gain)

@@ -75,7 +75,7 @@ PARAMETER_SPECS = (
        'normalised rate, |W+ - W| < step gain * weight_rate_limit; update_laws.bounded_step) '
        'or euler (explicit Euler, the leakage factor 1 - g alpha beta |e| can turn negative)',
        choices=WEIGHT_STEPS),
-    _p('weight_rate_limit', 'double', 100.0,
+    _p('weight_rate_limit', 'double', 1.0,
        'nu of the bounded step: the rate alpha f(W) of a layer is divided by '
        '1 + alpha (|G| + beta |e| |W|) / nu, so its Frobenius norm stays below nu '
        '(per unit of learning time, see eta_mode)', 1e-9, 1e12),
@@ -145,7 +145,7 @@ class ControllerConfig:
     control_period: float = 0.002
     max_step_dt: float = 0.05
     weight_step: str = 'bounded'
-    weight_rate_limit: float = 100.0
+    weight_rate_limit: float = 1.0
     alpha_module_input: float = 1.0
     alpha_module_output: float = 1.0
     alpha_tracking_input: float = 1.0

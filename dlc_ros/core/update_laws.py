@@ -228,7 +228,8 @@ def bounded_step(net, cache, qdot, module_errors, tracking_error_term, gains, ga
            \varphi = (1 - \lambda) / (g\kappa) \in (0, 1]              \quad (eqB3)
 
        so the leakage scales W by a factor in (0, 1] and never flips a
-       sign.  To first order in g, eqB3 is the Euler step.
+       sign.  To first order in g, eqB3 is the Euler step of eqB1 / m,
+       hence of eqB1 itself where m ~ 1.
 
     Bounds (per layer, any error, any alpha >= 0, beta >= 0):
     ||W+ - W||_F <= (1 - lam) ||W|| + phi g a ||G|| / m
