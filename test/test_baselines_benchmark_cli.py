@@ -24,6 +24,19 @@ def test_tracking_metrics_use_the_last_lap_and_first_reach():
     assert m['settle_s'] == pytest.approx(7.5)    # below 2 mm for good after t = 10.5 s
     assert m['peak_joint_speed'] == pytest.approx(0.7)
     assert m['scaled_steps'] == 1 and m['damped_steps'] == 0
+    first = norm[(t >= 3.0) & (t < 8.0)]
+    assert m['lap_rms_mm'] == pytest.approx([np.sqrt(np.mean(first ** 2)) * 1e3,
+                                             m['last_lap_rms_mm']])
+    assert m['lap_max_mm'] == pytest.approx([10.0, 3.0])
+    assert m['reach_1mm_s'] == pytest.approx(5.0)  # |dx| < 1 mm first at t = 8 s
+
+
+def test_lap_figures_of_a_run_that_stopped_early():
+    from dlc_ros.bench.metrics import lap_figures
+    t = np.arange(0.0, 6.0, 0.5)                  # laps of 4 s from t = 1, stopped at 5.5
+    laps = lap_figures(t, np.full(len(t), 0.002), 1.0, 4.0, 3)
+    assert laps['rms_mm'][0] == pytest.approx(2.0) and laps['rms_mm'][2] is None
+    assert laps['max_mm'][1] == pytest.approx(2.0)
 
 
 def test_timing_figures_and_table():

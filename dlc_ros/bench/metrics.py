@@ -27,6 +27,10 @@ def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, la
     - ``damped_steps`` / ``scaled_steps``: steps with a damped pseudo-inverse
       or a whole-vector velocity scaling.
     - ``final_mm``: |dx| at the last step, mm; ``finite``: no NaN seen.
+    - ``lap_rms_mm`` / ``lap_max_mm``: RMS and max of |dx| of every lap k
+      (shape_start + k T .. shape_start + (k + 1) T), mm; None for a lap
+      the run did not reach (learning curves, :func:`lap_figures`).
+    - ``reach_1mm_s``: as ``reach_s`` for 1 mm.
     """
     t = np.asarray(t, float)
     norm = np.linalg.norm(np.asarray(error, float), axis=1)
@@ -43,7 +47,13 @@ def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, la
         settle = float(t[above[-1] + 1] - shape_start)
     else:
         settle = None
+    laps_fig = lap_figures(t, norm, shape_start, lap_period, laps)
+    after_1mm = (t >= shape_start - 1e-9) & (norm < 0.001)
     return {
+        'lap_rms_mm': laps_fig['rms_mm'],
+        'lap_max_mm': laps_fig['max_mm'],
+        'reach_1mm_s': float(t[np.argmax(after_1mm)] - shape_start)
+        if np.any(after_1mm) else None,
         'last_lap_rms_mm': float(np.sqrt(np.mean(lap_norm ** 2)) * 1e3),
         'last_lap_max_mm': float(np.max(lap_norm) * 1e3),
         'reach_s': reach,
@@ -54,6 +64,30 @@ def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, la
         'final_mm': float(norm[-1] * 1e3),
         'finite': finite,
     }
+
+
+def lap_figures(t, norm, shape_start, lap_period, laps):
+    """
+    Return {'rms_mm': [...], 'max_mm': [...]} of |dx| (``norm``, m) per lap.
+
+    Lap k covers shape_start + k T <= t < shape_start + (k + 1) T (the last
+    lap includes its end point); a lap without samples (the run stopped
+    earlier) is None.  A lap with a non-finite sample is NaN.
+    """
+    t = np.asarray(t, float)
+    norm = np.asarray(norm, float)
+    rms, mx = [], []
+    for k in range(int(laps)):
+        lo = shape_start + k * lap_period - 1e-9
+        hi = shape_start + (k + 1) * lap_period + (1e-9 if k == laps - 1 else -1e-9)
+        sel = norm[(t >= lo) & (t < hi)]
+        if sel.size == 0:
+            rms.append(None)
+            mx.append(None)
+            continue
+        rms.append(float(np.sqrt(np.mean(sel ** 2)) * 1e3))
+        mx.append(float(np.max(sel) * 1e3))
+    return {'rms_mm': rms, 'max_mm': mx}
 
 
 def timing_figures(samples_s):

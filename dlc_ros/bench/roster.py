@@ -76,7 +76,8 @@ _KWARGS = {'A2_adaptive_jacobian': lambda seed: {'initial_theta': wrong_lengths(
 _PRIOR = {'A3_single_layer': _fit_single_layer}
 
 
-def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=None, seed=0):
+def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=None, seed=0,
+          prior=None):
     """
     Return controller ``name`` (one of NAMES) for the major joints.
 
@@ -87,14 +88,17 @@ def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=Non
     for the DEEP ones (e.g. a sensitivity study of eta or beta); seed: the
     prior's seed (the pre-training samples and training order of the
     weights-file controllers and A3, A2's length error signs); 0 is the
-    default prior.
+    default prior; prior: pre-training settings of the weights-file
+    controllers changed from bench.pretrained.DEFAULTS (e.g. a poor prior:
+    fewer samples and epochs, bench.sweep.PRIORS).
     """
+    pre = dict(prior or {}, seed=seed)
     if name not in NAMES:
         raise ValueError(f'unknown controller {name!r}; choose from {list(NAMES)}')
     region, tracking = configs(deep_overrides if name in DEEP else None)
     if name in ('deep_region', 'deep_tracking'):
         ctrl = DeepJacobianController(region if name == 'deep_region' else tracking)
-        ctrl.load(pretrained_weights(tracking, log=log, seed=seed))
+        ctrl.load(pretrained_weights(tracking, log=log, **pre))
         return ctrl
     info = registry.info(_labels()[name])
     kwargs = _KWARGS.get(name, lambda s: {})(seed)
@@ -106,6 +110,6 @@ def build(name, true_jacobian, start_q=kin.HOME_Q, log=print, deep_overrides=Non
         kwargs['initial_jacobian'] = kin.position_jacobian(start_q)[:, :3]
     ctrl = info.factory(tracking, 3, 3, **kwargs)
     if WEIGHTS_FILE in ctrl.capabilities:
-        ctrl.load(pretrained_weights(tracking, log=log, seed=seed))
+        ctrl.load(pretrained_weights(tracking, log=log, **pre))
     _PRIOR.get(name, lambda c, s: None)(ctrl, seed)
     return ctrl

@@ -15,9 +15,19 @@ Trajectories (DESIGN.md section 5, dlc_ros.trajectory.compose):
   position x = [-0.407, -0.300, 0.194] m (8 s), the approach to the
   lemniscate start c + r1 (5 s), then ``laps`` laps of T = 20 s;
 - ``circle``: from home, a 5 s approach, then ``laps`` laps of a circle of
-  radius 0.1 m about [-0.30, -0.45, 0.30] m in a tilted plane, T = 10 s.
+  radius 0.1 m about [-0.30, -0.45, 0.30] m in a tilted plane, T = 10 s;
+- ``lissajous``: from home, a 5 s approach, then ``laps`` laps of a 1:2
+  Lissajous figure-eight (+-0.08 m along [0.8, 0.6, 0], +-0.05 m vertical)
+  about [0.15, -0.45, 0.15] m, T = 12 s: a third part of the workspace,
+  away from home, the lemniscate and the circle;
+- ``lemniscate_direct``: as the paper's region experiment: from home the
+  8 s move to the initial position (learning on), then the laps start at
+  once with x_d(0) = c + r1 0.24 m away (no approach segment).
 
-The k_p ramp clock t starts with the trajectory (at home).
+The k_p ramp clock (``kp_ramp_start``): ``lemniscate`` (default, the
+paper's t / T read on the clock of the shape) starts the ramp when the first
+lap starts (kp_ramp_start_time = shape start, k_p = k_0 before); ``plan``
+starts it with the trajectory (at home).
 """
 
 import time
@@ -35,6 +45,22 @@ RATE = 500.0
 ABORT_ERROR = 0.3
 
 CIRCLE = dict(centre=(-0.30, -0.45, 0.30), radius=0.1, normal=(0.3, 0.2, 1.0), period=10.0)
+LISSAJOUS = dict(centre=(0.15, -0.45, 0.15), a=0.08, u=(0.8, 0.6, 0.0), b=0.05,
+                 v=(0.0, 0.0, 1.0), period=12.0)
+#: Trajectory kinds of make_plan.
+KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
+KP_RAMP_STARTS = ('lemniscate', 'plan')
+
+
+def lissajous(t, period, laps, centre, a, u, b, v):
+    """Return (x (K, 3), xdot (K, 3)) of the 1:2 Lissajous figure at times t (K,)."""
+    t = np.clip(np.atleast_1d(np.asarray(t, float)), 0.0, period * laps)
+    w = 2.0 * np.pi / period
+    u, v = np.asarray(u, float), np.asarray(v, float)
+    x = np.asarray(centre, float) + np.outer(a * np.sin(w * t), u) \
+        + np.outer(b * np.sin(2.0 * w * t), v)
+    xdot = np.outer(a * w * np.cos(w * t), u) + np.outer(2.0 * b * w * np.cos(2.0 * w * t), v)
+    return x, xdot
 
 
 def make_plan(kind, home_x, laps=3, lap_period=None):
@@ -52,11 +78,26 @@ def make_plan(kind, home_x, laps=3, lap_period=None):
                                    period=period, laps=laps, rate=RATE,
                                    start_position=home_x, approach_duration=5.0)
         return plan, period
-    raise ValueError(f'unknown trajectory {kind!r}; choose lemniscate or circle')
+    if kind == 'lissajous':
+        period = lap_period or LISSAJOUS['period']
+        g = {k: val for k, val in LISSAJOUS.items() if k != 'period'}
+        first, _ = lissajous([0.0], period, laps, **g)
+        return compose.plan([(period * laps, lambda t: lissajous(t, period, laps, **g))],
+                            RATE, [np.asarray(home_x, float), first[0]], [5.0]), period
+    if kind == 'lemniscate_direct':
+        period = lap_period or shapes.PAPER_PERIOD
+
+        def lap_fn(t):
+            return shapes.lemniscate(t, period, laps)
+        # the move ends at the initial position; x_d then jumps to c + r1 (0.24 m)
+        return compose.plan([(period * laps, lap_fn)], RATE,
+                            [np.asarray(home_x, float), shapes.PAPER_INITIAL_POSITION],
+                            [8.0]), period
+    raise ValueError(f'unknown trajectory {kind!r}; choose from {list(KINDS)}')
 
 
 def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
-            condition='ideal', seed=0):
+            condition='ideal', seed=0, kp_ramp_start='lemniscate', prior=None):
     """
     Run controller ``name`` on trajectory ``kind``; return a dict of figures.
 
@@ -66,14 +107,20 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
     (dlc_ros.core.pose_matching, as the node's pose_matching: the step runs on
     the joint state of the pose's stamp, the command is held in between).
     ``seed`` seeds the sensor noise and the controllers' priors (roster.build).
+    ``kp_ramp_start``: see the module docstring; ``prior``: pre-training
+    settings of the deep networks (roster.build).
     The figures use the true position of the controlled point (the tool tip).
     """
+    if kp_ramp_start not in KP_RAMP_STARTS:
+        raise ValueError(f'kp_ramp_start {kp_ramp_start!r}: choose from {list(KP_RAMP_STARTS)}')
     cond = conditions.get(condition)
     dt = 1.0 / RATE
     sim = ArmSim(control_period=dt, seed=seed, **cond.sensor)
-    ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log,
-                 deep_overrides=deep_overrides, seed=seed)
     plan, period = make_plan(kind, sim.true_point_position, laps, lap_period)
+    overrides = dict(deep_overrides or {})
+    overrides['kp_ramp_start_time'] = plan.shape_start if kp_ramp_start == 'lemniscate' else 0.0
+    ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log,
+                 deep_overrides=overrides, seed=seed, prior=prior)
     steps = len(plan.times)
     tool_step = None
     if cond.tool is not None:
@@ -120,6 +167,7 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
     if diverged:
         out['last_lap_rms_mm'] = out['last_lap_max_mm'] = None
     out.update(controller=name, trajectory=kind, condition=condition, seed=seed, laps=laps,
+               kp_ramp_start=kp_ramp_start, prior=prior or {},
                lap_period_s=period, steps=n, held_steps=held, error_steps=errors,
                first_error=first_error, diverged=diverged, wall_s=wall,
                sim_rtf=plan.times[n - 1] / wall if wall > 0 else None)
@@ -140,18 +188,20 @@ def _matched_step(ctrl, matcher, t, q, qdot, plan, i, dt):
 
 
 def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=False,
-        log=print, deep_overrides=None):
+        log=print, deep_overrides=None, kp_ramp_start='lemniscate'):
     """Run every controller on every trajectory; return a list of result dicts."""
     rows = []
     for kind in trajectories:
         period = None
         if quick:
-            period = 8.0 if kind == 'lemniscate' else 5.0
+            period = 8.0 if kind.startswith('lemniscate') else 5.0
         for name in controllers:
             row = run_one(name, kind, laps=laps, lap_period=period, log=log,
-                          deep_overrides=deep_overrides)
+                          deep_overrides=deep_overrides, kp_ramp_start=kp_ramp_start)
             log(f'  {kind:10s} {name:22s} last-lap rms {_fmt(row["last_lap_rms_mm"])} mm, '
-                f'max {_fmt(row["last_lap_max_mm"])} mm ({row["wall_s"]:.1f} s wall)')
+                f'max {_fmt(row["last_lap_max_mm"])} mm; rms per lap '
+                f'{", ".join(_fmt(v) for v in row["lap_rms_mm"])} mm '
+                f'({row["wall_s"]:.1f} s wall)')
             rows.append(row)
     return rows
 

@@ -10,7 +10,14 @@ Suites (default: all that are available):
 - ``sim``: the simulator's benchmark (sim_bridge.bench.run);
 - ``pipeline``: real-time factor of the ROS pipeline in lockstep with and
   without recording and the joint-state-to-command latency in realtime mode
-  (dlc_ros.bench.pipeline).
+  (dlc_ros.bench.pipeline);
+- ``sweep`` (only when named): learning gain x leakage x prior seed x
+  trajectory x controller grid in a pool of ``--workers`` processes, JSON,
+  tables, heat map and learning curves in ``--out`` and the gain rule's
+  choice (dlc_ros.bench.sweep, docs/gains.md).
+
+The tracking suite also prints the RMS and max of every lap (learning
+curves); with ``--json FILE`` it draws them to FILE's name + ``_laps.png``.
 
 ``--condition NAME ...`` (ideal, camera, tool, camera+tool or all) runs the
 tracking suite under those sensing conditions (dlc_ros.bench.conditions)
@@ -24,6 +31,7 @@ and pipeline windows.  ``--json FILE`` writes every figure.
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -31,20 +39,24 @@ import time
 from dlc_ros.bench.conditions import NAMES as CONDITION_NAMES
 from dlc_ros.cli import parse
 
-SUITES = ('core', 'tracking', 'sim', 'pipeline')
+TRAJECTORY_KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
+
+SUITES = ('core', 'tracking', 'sim', 'pipeline', 'sweep')
+DEFAULT_SUITES = ('core', 'tracking', 'sim', 'pipeline')
 
 
 def _parser():
     p = argparse.ArgumentParser(prog='benchmark', description=__doc__.split('\n')[1].strip())
     p.add_argument('suites', nargs='*', metavar='SUITE',
-                   help=f'suites to run, of {", ".join(SUITES)} (default: all available)')
+                   help=f'suites to run, of {", ".join(SUITES)} (default: all but sweep)')
     p.add_argument('--json', metavar='FILE', help='write all figures to FILE (JSON)')
     p.add_argument('--quick', action='store_true', help='shorter laps and windows')
     p.add_argument('--laps', type=int, default=3, help='laps per trajectory (default 3)')
     p.add_argument('--controllers', nargs='+', metavar='NAME',
                    help='controllers of the core/tracking suites (default: all)')
-    p.add_argument('--trajectories', nargs='+', default=['lemniscate', 'circle'],
-                   choices=['lemniscate', 'circle'], help='tracking suite trajectories')
+    p.add_argument('--trajectories', nargs='+', default=None, choices=list(TRAJECTORY_KINDS),
+                   help='trajectories (default: lemniscate circle; sweep: lemniscate circle '
+                        'lissajous)')
     p.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                    help='ControllerConfig settings for the deep-network controllers of the '
                         'tracking suite (deep_*, A1, A5), e.g. --set beta_tracking_input=0')
@@ -56,6 +68,20 @@ def _parser():
     p.add_argument('--workers', type=int, default=2,
                    help='worker processes with --condition (default 2)')
     p.add_argument('--figure', metavar='FILE', help='with --condition: comparison figure (PNG)')
+    p.add_argument('--kp-ramp-start', choices=('lemniscate', 'plan'), default='lemniscate',
+                   help='k_p ramp clock: lemniscate (the first lap starts it, the paper\'s t/T; '
+                        'default) or plan (the trajectory start)')
+    g = p.add_argument_group('sweep')
+    g.add_argument('--alphas', nargs='+', type=float, default=None,
+                   help='learning gains (every alpha_*) of the sweep (default 16 64 256)')
+    g.add_argument('--betas', nargs='+', type=float, default=None,
+                   help='leakages (every beta_*) of the sweep (default 0.001 0.01 0.1)')
+    g.add_argument('--sweep-seeds', nargs='+', type=int, default=[0, 1, 2],
+                   help='pre-training seeds of the sweep (default 0 1 2)')
+    g.add_argument('--priors', nargs='+', default=['default'],
+                   help='pre-trainings of the sweep: default, poor (dlc_ros.bench.sweep.PRIORS)')
+    g.add_argument('--out', metavar='DIR', default='sweep_out',
+                   help='sweep output directory (default ./sweep_out)')
     return p
 
 
@@ -120,11 +146,76 @@ def _suite_tracking(args, out):
     out['gains'] = {'region': gains(region), 'tracking': gains(tracking_cfg)}
     if args.condition:
         return _condition_grid(args, out, overrides)
-    rows = tracking.run(args.controllers or NAMES, args.trajectories, laps=args.laps,
-                        quick=args.quick, log=_log, deep_overrides=overrides)
+    rows = tracking.run(args.controllers or NAMES, _kinds(args), laps=args.laps,
+                        quick=args.quick, log=_log, deep_overrides=overrides,
+                        kp_ramp_start=args.kp_ramp_start)
     out['deep_overrides'] = overrides
     out['tracking'] = rows
-    return gains_lines + '\n\n' + tracking_table(rows)
+    text = gains_lines + '\n\n' + tracking_table(rows) + '\n\n' + lap_table(rows)
+    if args.json:
+        path = os.path.splitext(args.json)[0] + '_laps.png'
+        lap_figure(rows, path)
+        text += f'\n\nper-lap figure written to {path}'
+    return text
+
+
+def _suite_sweep(args, out):
+    from dlc_ros.bench import sweep
+    controllers = args.controllers or list(sweep.CONTROLLERS)
+    job_list = sweep.jobs(controllers, args.trajectories or list(sweep.TRAJECTORIES),
+                          args.alphas or list(sweep.ALPHAS), args.betas or list(sweep.BETAS),
+                          args.sweep_seeds, args.priors, laps=args.laps,
+                          lap_period=8.0 if args.quick else None,
+                          extra=_overrides(args.set))
+    os.makedirs(args.out, exist_ok=True)
+    rows = sweep.run(job_list, workers=args.workers, log=_log,
+                     partial=os.path.join(args.out, 'sweep_rows.jsonl'))
+    paths, text = sweep.write(rows, args.out, out['command'])
+    out['sweep'] = {'out': paths, 'runs': len(rows)}
+    return text + '\n\n' + '\n'.join(f'{k} written to {v}' for k, v in paths.items())
+
+
+def _kinds(args):
+    """Return the tracking suite's trajectories (default: lemniscate, circle)."""
+    return args.trajectories or ['lemniscate', 'circle']
+
+
+def lap_table(rows):
+    """Return the learning-curve table: RMS and max |dx| of every lap, mm."""
+    from dlc_ros.bench.table import render
+    laps = max((len(r.get('lap_rms_mm') or ()) for r in rows), default=0)
+    data = []
+    for r in rows:
+        rms, mx = r.get('lap_rms_mm') or [], r.get('lap_max_mm') or []
+        data.append([f'{r["trajectory"]} / {r["controller"]}']
+                    + [f'{_f(a, ".3f")} / {_f(b, ".3f")}' for a, b in zip(rms, mx)]
+                    + ['n/a'] * (laps - len(rms)))
+    headers = ['trajectory / controller'] + [f'lap {k + 1} RMS / max mm' for k in range(laps)]
+    return render(headers, data, ('s',) * (laps + 1))
+
+
+def lap_figure(rows, path):
+    """Draw RMS |dx| per lap of every run (one panel per trajectory) to path (PNG)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    kinds = list(dict.fromkeys(r['trajectory'] for r in rows))
+    fig, axes = plt.subplots(1, max(1, len(kinds)), squeeze=False,
+                             figsize=(4.5 * max(1, len(kinds)), 3.6))
+    for ax, kind in zip(axes[0], kinds):
+        for r in rows:
+            if r['trajectory'] == kind:
+                y = [float('nan') if v is None else v for v in r.get('lap_rms_mm') or []]
+                ax.semilogy(range(1, len(y) + 1), y, 'o-', label=r['controller'])
+        ax.set_title(kind)
+        ax.set_xlabel('lap')
+        ax.set_ylabel('RMS |dx| of the lap (mm)')
+        ax.grid(True, which='both', alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 def _condition_grid(args, out, overrides):
@@ -133,7 +224,7 @@ def _condition_grid(args, out, overrides):
     from dlc_ros.bench.roster import NAMES
     names = list(CONDITION_NAMES) if 'all' in args.condition else list(args.condition)
     controllers = args.controllers or list(NAMES)
-    rows = grid.run(controllers, args.trajectories, names, range(args.seeds), laps=args.laps,
+    rows = grid.run(controllers, _kinds(args), names, range(args.seeds), laps=args.laps,
                     quick=args.quick, deep_overrides=overrides, workers=args.workers,
                     log=_log)
     agg = grid.aggregate(rows)
@@ -142,9 +233,9 @@ def _condition_grid(args, out, overrides):
     out['tracking'] = rows
     out['condition_summary'] = [dict(trajectory=k[0], condition=k[1], controller=k[2], **v)
                                 for k, v in agg.items()]
-    text = grid.tables(agg, controllers, args.trajectories, names)
+    text = grid.tables(agg, controllers, _kinds(args), names)
     if args.figure:
-        grid.figure(agg, controllers, args.trajectories, names, args.figure)
+        grid.figure(agg, controllers, _kinds(args), names, args.figure)
         text += f'\n\nfigure written to {args.figure}'
     lines = [describe(get(n)) for n in names]
     return ('\n'.join(lines) + '\nsame gains in every condition:\n' + gains_text(overrides)
@@ -200,13 +291,13 @@ def main(argv=None):
         print(f'benchmark: need --seeds >= 1, --workers >= 1 and conditions of '
               f'{list(CONDITION_NAMES)} or all (got {bad or ""})', file=sys.stderr)
         return 2
-    suites = args.suites or list(SUITES)
+    suites = args.suites or list(DEFAULT_SUITES)
     out = {'machine': {'python': platform.python_version(), 'platform': platform.platform(),
                        'processor': platform.processor()},
            'command': 'benchmark ' + ' '.join(sys.argv[1:] if argv is None else argv)}
     texts = []
     runners = {'core': _suite_core, 'tracking': _suite_tracking, 'sim': _suite_sim,
-               'pipeline': _suite_pipeline}
+               'pipeline': _suite_pipeline, 'sweep': _suite_sweep}
     for suite in suites:
         _log(f'== {suite}')
         t0 = time.perf_counter()
