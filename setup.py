@@ -29,6 +29,7 @@ setup(
          ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/docs', glob('docs/*.md') + ['docs/foxglove_layout.json']),
     ],
     # The ROS 2 Python packages (rclpy, message packages) come from the ROS
     # installation or from requirements/ros-wheels.txt, never from here.

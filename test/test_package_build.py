@@ -62,6 +62,9 @@ def test_colcon_treats_it_as_an_ament_python_package(workspace):
     # colcon-ros adds the ament prefix hook only to packages it recognises.
     assert (share / 'dlc_ros' / 'hook' / 'ament_prefix_path.dsv').is_file()
     assert sorted(p.name for p in (share / 'dlc_ros' / 'config').glob('*.yaml'))
+    # the interface contract and the Foxglove layout travel with the package
+    assert (share / 'dlc_ros' / 'docs' / 'interface.md').is_file()
+    assert (share / 'dlc_ros' / 'docs' / 'foxglove_layout.json').is_file()
 
 
 def test_every_executable_resolves_and_starts(workspace):
