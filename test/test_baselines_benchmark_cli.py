@@ -59,7 +59,7 @@ def test_help_and_unknown_suite(capsys):
 
 def test_benchmark_defaults_are_the_experiment_gains():
     from dlc_ros.bench import roster
-    from dlc_ros.tools import experiment_config
+    from dlc_ros import experiment_config
     region, tracking = roster.configs()
     assert region == experiment_config.controller_config('region')
     assert tracking == experiment_config.controller_config('tracking')
@@ -72,7 +72,7 @@ def test_benchmark_defaults_are_the_experiment_gains():
 
 
 def test_benchmark_prints_the_gains_it_runs_with():
-    from dlc_ros.tools import experiment_config
+    from dlc_ros import experiment_config
     text = benchmark.gains_text({'beta_module_input': 0.5})
     for variant in ('tracking', 'region'):
         values = experiment_config.params(variant)

@@ -5,7 +5,8 @@ import json
 
 import pytest
 
-from dlc_ros.tools import experiment, experiment_config
+from dlc_ros import experiment_config
+from dlc_ros.tools import experiment
 from dlc_ros.tools.children import Children, ChildError
 from dlc_ros.tools.experiment_summary import table
 

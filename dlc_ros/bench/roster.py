@@ -17,7 +17,7 @@ The same rules place any other registered controller (dlc_ros.core.registry)
 in the table: pre-trained weights if it has weights files, the true Jacobian
 at start if it needs an initial one, the ground truth if it needs that.
 All use the experiment's tracking settings (config/tracking.yaml with
-config/experiment_tracking.yaml on top, read by tools.experiment_config, the
+config/experiment_tracking.yaml on top, read by dlc_ros.experiment_config, the
 loader of ``experiment``) except deep_region, which uses the experiment's
 region settings; :func:`configs` returns both, so the benchmark prints the
 gains it ran with.
@@ -31,7 +31,7 @@ from dlc_ros.core.baselines.dh_regressor import length_parameters
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.core.pipeline import WEIGHTS_FILE
 from dlc_ros.robots import ur5e as kin
-from dlc_ros.tools import experiment_config
+from dlc_ros import experiment_config
 
 #: Relative error of A2's initial link lengths.
 LENGTH_ERROR = 0.3

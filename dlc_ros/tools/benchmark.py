@@ -122,7 +122,7 @@ def _suite_core(args, out):
 def gains_text(overrides):
     """Return the lines naming the gains the tracking suite runs with (and their source)."""
     from dlc_ros.bench.roster import configs
-    from dlc_ros.tools.experiment_config import gains_line, params_files
+    from dlc_ros.experiment_config import gains_line, params_files
     region, tracking = configs(overrides)
     changed = ' '.join(f'{k}={v}' for k, v in overrides.items())
     lines = []
@@ -138,7 +138,7 @@ def _suite_tracking(args, out):
     from dlc_ros.bench import tracking
     from dlc_ros.bench.roster import configs, NAMES
     from dlc_ros.bench.table import tracking_table
-    from dlc_ros.tools.experiment_config import gains
+    from dlc_ros.experiment_config import gains
     overrides = _overrides(args.set)
     gains_lines = gains_text(overrides)
     _log(gains_lines)

@@ -29,7 +29,7 @@ from dlc_ros.core.weights_io import read_weights, WeightsFileError
 from dlc_ros.ros.domain import ros_domain
 from dlc_ros.tools import experiment_summary as summ
 from dlc_ros.resources import config_file, ResourceError
-from dlc_ros.tools import experiment_config
+from dlc_ros import experiment_config
 from dlc_ros.tools.children import ChildError
 from dlc_ros.tools.run_dirs import new_run_dir
 from dlc_ros.trajectory import compose, shapes
