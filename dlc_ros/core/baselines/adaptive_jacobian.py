@@ -11,8 +11,8 @@ the kinematic level used by Matsuno & Cheah (eq00):
     \dot{\hat\theta} = L\, Y^T(q, \dot q)\, \Delta x,
 
 with :math:`\hat J(q,\hat\theta)\dot q = Y(q,\dot q)\hat\theta` linear in the
-unknown link lengths theta of the arm's DH table (for the UR5e (5,) =
-(a2, a3, d4, d5, d6); :mod:`dlc_ros.core.baselines.dh_regressor`),
+unknown non-zero link lengths theta (n_theta,) of the arm's DH table,
+passed in by the host (:mod:`dlc_ros.core.baselines.dh_regressor`),
 Delta x = x - x_d (p,),
 L > 0 the adaptation gain (n_theta,) or scalar.
 
