@@ -7,7 +7,8 @@ import re
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.ros import controller_params as cp
-from dlc_ros.tools.experiment_session import contract_topics, topic_type, TRAJECTORY_TOPIC
+from dlc_ros.contract import contract_topics, TRAJECTORY
+from dlc_ros.ros.topics import message_type
 from sim_bridge.sim_params import SIM_PARAMS
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -21,7 +22,7 @@ def _read(*parts):
 def test_interface_doc_lists_every_topic_service_and_parameter():
     doc = _read('docs', 'interface.md')
     for topic in contract_topics(2):
-        name = topic.replace('/l2', '/l<N>').replace('/l1', '/l<N>')
+        name = topic.name.replace('/l2', '/l<N>').replace('/l1', '/l<N>')
         assert f'`{name}`' in doc, topic
     for service in ('/dlc_controller/pause', '/dlc_controller/reset_learning',
                     '/dlc_controller/save_weights', '/dlc_controller/load_weights',
@@ -54,11 +55,11 @@ def test_foxglove_layout_uses_contract_topics_and_real_fields():
     panels = layout['configById']
     kinds = {key.split('!')[0] for key in panels}
     assert {'3D', 'Plot', 'DiagnosticSummary', 'DiagnosticStatusPanel'} <= kinds
-    topics = set(contract_topics(2)) - {TRAJECTORY_TOPIC}
+    topics = {t.name: t for t in contract_topics(2) if t != TRAJECTORY}
     scene = panels['3D!dlcscene']
     assert scene['followTf'] == 'base'
     assert {'/sim/markers', '/dlc_controller/markers'} <= set(scene['topics'])
-    assert set(scene['topics']) <= topics
+    assert set(scene['topics']) <= set(topics)
     labels = DeepJacobianController(ControllerConfig()).learning_state_labels()
     for key, panel in panels.items():
         for entry in panel.get('paths', []):
@@ -66,7 +67,7 @@ def test_foxglove_layout_uses_contract_topics_and_real_fields():
             topic = next(t for t in sorted(topics, key=len, reverse=True)
                          if path.startswith(t + '.'))
             rest = path[len(topic):]
-            msg = topic_type(topic)()
+            msg = message_type(topics[topic])()
             if topic.endswith('learning_state_stamped'):
                 msg.name = labels
                 msg.position = [0.0] * len(labels)
