@@ -33,7 +33,7 @@ def test_plan_goes_home_initial_position_laps():
 
 def test_session_spec_carries_the_lap_timing(tmp_path):
     args = argparse.Namespace(out=str(tmp_path), period=8.0, laps=2, no_learning=True,
-                              mode='lockstep', config=None)
+                              mode='lockstep', config=None, condition='ideal')
     plan = experiment.make_plan(8.0, 2)
     spec = experiment.session_spec(args, 'region', '/w.npz', plan, 2)
     meta = dict(a.split('=', 1) for a in spec['recorder_args']

@@ -98,3 +98,20 @@ def test_node_steps_once_per_pose_on_its_stamp_and_holds_between(ros):
         if k not in stepped:
             np.testing.assert_array_equal(commands[k - 1], commands[k - 2])
     assert np.any(commands[-1] != 0.0)
+
+
+def test_experiment_condition_args():
+    """Experiment --condition: sim sensor args, controller matching, metadata, tool event."""
+    from dlc_ros.tools.experiment import build_parser
+    from dlc_ros.tools.experiment_condition import condition_args
+
+    meta, ctrl, sim, events = condition_args('camera+tool', lap_start=17.0, lap_period=20.0)
+    assert sim == ['-p', 'pose_noise_std:=0.0002', '-p', 'pose_rate:=60',
+                   '-p', 'pose_latency:=0.03']
+    assert ctrl == ['-p', 'pose_matching:=true', '-p', 'pose_max_age:=0.1']
+    assert meta['condition'] == 'camera+tool' and '60 Hz' in meta['condition_description']
+    assert events == [(37.0, {'tool_offset': [0.0, 0.0, 0.15]})]
+    assert condition_args('ideal', 17.0, 20.0)[1:] == ([], [], [])
+    assert build_parser().parse_args(['--condition', 'camera']).condition == 'camera'
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(['--condition', 'fog'])

@@ -66,6 +66,8 @@ def settings(meta, lap_start=None, lap_period=None, laps=None, bound=None, varia
         'laps': laps if laps is not None else _meta_number(meta, 'laps', int),
         'bound': bound if bound is not None else _meta_number(meta, 'bound'),
         'variant': variant or meta.get('variant') or None,
+        'condition': meta.get('condition') or None,
+        'condition_description': meta.get('condition_description') or None,
     }
     if out['bound'] is None:
         out['bound'] = DEFAULT_BOUND
@@ -128,6 +130,8 @@ def run_report(path, out_dir, lap_start=None, lap_period=None, laps=None, bound=
         t0 = cfg['lap_start'] if cfg['lap_start'] is not None else float(run.tracking.t[0])
         bound = cfg['bound'] if cfg['variant'] != 'tracking' else None
         title = f"Results of {cfg['variant'] or 'the'} control"
+        if cfg['condition_description']:
+            title += f"\ncondition {cfg['condition_description']}"
         paths = write_figures(run, out_dir, t0, bound, title)
         report['figures'] = [os.path.basename(p) for p in paths]
     with open(os.path.join(out_dir, 'metrics.json'), 'w', encoding='utf-8') as stream:

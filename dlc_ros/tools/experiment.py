@@ -6,6 +6,7 @@ Run the paper's experiment in simulation (executable ``experiment``).
     experiment [--variant region|tracking|both] [--laps N] [--period T] [--out DIR]
                (default DIR: a new runs/<UTC time>, runs/latest links to it)
                [--mode lockstep|realtime] [--weights FILE] [--no-learning] [--config YAML]
+               [--condition ideal|camera|tool|camera+tool]
 
 Section 4 of Matsuno and Cheah, end to end over ROS 2: pre-train near home
 (``pretrain``, cached as DIR/pretrained.npz), then per variant start the
@@ -24,6 +25,7 @@ import os
 import sys
 import time
 
+from dlc_ros.bench import conditions
 from dlc_ros.cli import parse
 from dlc_ros.core.weights_io import read_weights, WeightsFileError
 from dlc_ros.ros.domain import ros_domain
@@ -31,6 +33,7 @@ from dlc_ros.tools import experiment_summary as summ
 from dlc_ros.resources import config_file, ResourceError
 from dlc_ros import experiment_config
 from dlc_ros.tools.children import ChildError
+from dlc_ros.tools.experiment_condition import condition_args
 from dlc_ros.tools.run_dirs import new_run_dir
 from dlc_ros.trajectory import compose, shapes
 from dlc_ros.robots import ur5e as kin
@@ -94,18 +97,23 @@ def session_spec(args, variant, weights, plan, num_modules):
                 laps=str(args.laps), variant=variant, bound='0.001',
                 trajectory_start=f'{START:.9f}', learning=str(not args.no_learning).lower(),
                 mode=args.mode, weights=weights)
+    cond_meta, cond_ctrl, cond_sim, events = condition_args(args.condition, lap_start,
+                                                            args.period)
+    meta.update(cond_meta)
     ctrl = [arg for path in config_paths(variant) for arg in ('--params-file', path)]
     if args.config:
         ctrl += ['--params-file', os.path.abspath(args.config)]
     ctrl += ['-p', 'use_sim_time:=true', '-p', f'weights_file:={weights}']
     if args.no_learning:
         ctrl += ['-p', 'learning_enabled:=false']
+    ctrl += cond_ctrl
     return dict(
         name=variant, run_dir=run_dir, log_dir=os.path.join(run_dir, 'logs'), mcap=mcap,
         plan=plan, start=START, end=START + plan.duration + TAIL, lap_start=lap_start,
         controller_ros_args=ctrl,
         sim_ros_args=['--params-file', config_file('sim.yaml'),
-                      '-p', f'mode:={args.mode}'],
+                      '-p', f'mode:={args.mode}', *cond_sim],
+        sim_events=events,
         topics=contract_topics(num_modules),
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
                        '--metadata', *[f'{k}={v}' for k, v in meta.items()]],
@@ -146,6 +154,9 @@ def build_parser():
                    'made on first use)')
     p.add_argument('--no-learning', action='store_true',
                    help='freeze the pre-trained weights (baseline)')
+    p.add_argument('--condition', choices=conditions.NAMES, default='ideal',
+                   help='sensing condition (dlc_ros.bench.conditions, docs/sensing.md): '
+                        'ideal (default), camera, tool, camera+tool')
     p.add_argument('--config', metavar='YAML', help='extra controller params file applied '
                    'after config/experiment_<variant>.yaml')
     return p

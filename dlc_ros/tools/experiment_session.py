@@ -26,6 +26,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rcl_interfaces.srv import SetParameters
+from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dlc_ros import contract
@@ -54,6 +57,26 @@ class Monitor:
         self.controller_errors = []
         self.placeholders = {}
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diag, 10)
+        self.events, self.applied = [], []
+
+    def schedule(self, events):
+        """Set parameters on /sim when /clock reaches each (time s, {name: value}) of events."""
+        self.events = sorted(events, key=lambda e: e[0])
+        if self.events:
+            self._params = self.node.create_client(SetParameters, '/sim/set_parameters')
+            self.node.create_subscription(Clock, '/clock', self._on_clock, 10)
+
+    def _on_clock(self, msg):
+        t = msg.clock.sec + msg.clock.nanosec * 1e-9
+        while self.events and t >= self.events[0][0]:
+            planned, params = self.events.pop(0)
+            request = SetParameters.Request(parameters=[
+                Parameter(k, value=v).to_parameter_msg() for k, v in params.items()])
+            record = dict(planned=planned, clock=t, params=params, successful=None)
+            self.applied.append(record)
+            self._params.call_async(request).add_done_callback(
+                lambda fut, r=record: r.update(
+                    successful=all(x.successful for x in fut.result().results)))
 
     def _on_diag(self, msg):
         for st in msg.status:
@@ -114,6 +137,7 @@ def run_session(spec, log=print):
     spinner.start()
     out = {'variant': spec['name']}
     t_wall = time.monotonic()
+    monitor.schedule(spec.get('sim_events', ()))
     try:
         monitor.publish_plan(spec['plan'], spec['start'])
         topics = [t for t in spec['topics'] if t != TRAJECTORY]
@@ -143,6 +167,7 @@ def run_session(spec, log=print):
         out['exit_codes'] = children.stop(['controller', 'sim', 'recorder'])
         out['wall'] = time.monotonic() - t_wall
         out['controller_errors'] = sorted(set(monitor.controller_errors))
+        out['sim_events'] = monitor.applied
         stop.set()
         spinner.join(timeout=5.0)
         executor.shutdown(timeout_sec=1.0)

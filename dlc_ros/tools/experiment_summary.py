@@ -42,7 +42,9 @@ def row(variant, report, spec, session):
                                               spec['lap_start'], report['bound'])
     tr = last['tracking']
     return {
-        'variant': variant, 'run_dir': spec['run_dir'], 'laps': len(laps),
+        'variant': variant, 'condition': report.get('condition') or 'ideal',
+        'sim_events': session.get('sim_events', []),
+        'run_dir': spec['run_dir'], 'laps': len(laps),
         'last_lap': {k: tr[k] for k in ('samples', 'rms_norm', 'max_norm', 'frac_within_b',
                                         'frac_within_2b')},
         'first_lap_rms_norm': first['tracking']['rms_norm'],
@@ -71,6 +73,9 @@ def table(rows):
     head = (f'{"variant":<9} {"RMS|dx| mm":>10} {"max mm":>7} {"in b %":>7} {"in 2b %":>8} '
             + ' '.join(f'{"est " + m + " mm":>16}' for m in modules) + f' {"wall s":>7}')
     lines = ['last lap (estimated errors: approach -> last lap)', head, '-' * len(head)]
+    conds = sorted({r.get('condition') or 'ideal' for r in rows})
+    if conds != ['ideal']:
+        lines.insert(0, f'condition: {", ".join(conds)} (docs/sensing.md)')
     for r in rows:
         t = r['last_lap']
         est = ' '.join(f'{_mm(r["estimated_rms"]["approach"].get(m)) + " -> " + _mm(r["estimated_rms"]["last_lap"].get(m)):>16}'  # noqa: E501

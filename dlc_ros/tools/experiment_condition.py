@@ -1,0 +1,39 @@
+"""
+The sensing condition of an experiment run (``experiment --condition``).
+
+Turns a condition of :mod:`dlc_ros.bench.conditions` into what the ROS
+processes need: sim parameters (the sensor model), controller parameters
+(``pose_matching``, ``pose_max_age``), the recording's metadata (the report
+prints the condition in its figures) and timed simulator parameter updates
+(the tool grasped at the start of lap 2 is a run-time ``tool_offset`` change
+of the ``sim`` node, sent by the experiment when /clock reaches that time).
+"""
+
+from dlc_ros.bench import conditions
+
+
+def _value(v):
+    if isinstance(v, (list, tuple)):
+        return '[' + ','.join(f'{float(x):g}' for x in v) + ']'
+    return f'{v:g}' if isinstance(v, float) else str(v)
+
+
+def condition_args(name, lap_start, lap_period):
+    """
+    Return (metadata dict, controller ros args, sim ros args, sim events) of ``name``.
+
+    Sim events: a list of (simulated time s, {parameter: value}) to set on ``/sim``.
+    """
+    cond = conditions.get(name)
+    meta = {'condition': cond.name, 'condition_description': conditions.describe(cond)}
+    sim_args = [a for k, v in cond.sensor.items() for a in ('-p', f'{k}:={_value(v)}')]
+    ctrl_args = []
+    if cond.pose_matching:
+        ctrl_args = ['-p', 'pose_matching:=true', '-p', f'pose_max_age:={cond.pose_max_age:g}']
+    events = []
+    if cond.tool is not None:
+        t_grasp = lap_start + (conditions.TOOL_LAP - 1) * lap_period
+        events.append((t_grasp, {'tool_offset': [float(v) for v in cond.tool]}))
+        meta['tool_offset'] = _value(cond.tool)
+        meta['tool_grasp_time'] = f'{t_grasp:.9f}'
+    return meta, ctrl_args, sim_args, events
