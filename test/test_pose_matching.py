@@ -106,7 +106,7 @@ def test_experiment_condition_args():
     from dlc_ros.tools.experiment_condition import condition_args
 
     meta, ctrl, sim, events = condition_args('camera+tool', lap_start=17.0, lap_period=20.0)
-    assert sim == ['-p', 'pose_noise_std:=0.0002', '-p', 'pose_rate:=60',
+    assert sim == ['-p', 'pose_noise_std:=0.0002', '-p', 'pose_rate:=60.0',
                    '-p', 'pose_latency:=0.03']
     assert ctrl == ['-p', 'pose_matching:=true', '-p', 'pose_max_age:=0.1']
     assert meta['condition'] == 'camera+tool' and '60 Hz' in meta['condition_description']

@@ -13,9 +13,10 @@ from dlc_ros.bench import conditions
 
 
 def _value(v):
+    """Return v as a --ros-args value (floats keep a '.': 60 would be an INTEGER)."""
     if isinstance(v, (list, tuple)):
-        return '[' + ','.join(f'{float(x):g}' for x in v) + ']'
-    return f'{v:g}' if isinstance(v, float) else str(v)
+        return '[' + ','.join(repr(float(x)) for x in v) + ']'
+    return repr(float(v)) if isinstance(v, float) else str(v)
 
 
 def condition_args(name, lap_start, lap_period):
@@ -29,7 +30,7 @@ def condition_args(name, lap_start, lap_period):
     sim_args = [a for k, v in cond.sensor.items() for a in ('-p', f'{k}:={_value(v)}')]
     ctrl_args = []
     if cond.pose_matching:
-        ctrl_args = ['-p', 'pose_matching:=true', '-p', f'pose_max_age:={cond.pose_max_age:g}']
+        ctrl_args = ['-p', 'pose_matching:=true', '-p', f'pose_max_age:={_value(cond.pose_max_age)}']
     events = []
     if cond.tool is not None:
         t_grasp = lap_start + (conditions.TOOL_LAP - 1) * lap_period
