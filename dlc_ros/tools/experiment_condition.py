@@ -30,7 +30,8 @@ def condition_args(name, lap_start, lap_period):
     sim_args = [a for k, v in cond.sensor.items() for a in ('-p', f'{k}:={_value(v)}')]
     ctrl_args = []
     if cond.pose_matching:
-        ctrl_args = ['-p', 'pose_matching:=true', '-p', f'pose_max_age:={_value(cond.pose_max_age)}']
+        ctrl_args = ['-p', 'pose_matching:=true',
+                     '-p', f'pose_max_age:={_value(cond.pose_max_age)}']
     events = []
     if cond.tool is not None:
         t_grasp = lap_start + (conditions.TOOL_LAP - 1) * lap_period
