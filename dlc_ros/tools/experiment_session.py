@@ -64,7 +64,7 @@ class Monitor:
         self.events = sorted(events, key=lambda e: e[0])
         if self.events:
             self._params = self.node.create_client(SetParameters, '/sim/set_parameters')
-            self.node.create_subscription(Clock, '/clock', self._on_clock, 10)
+            self.node.create_subscription(Clock, contract.CLOCK.name, self._on_clock, 10)
 
     def _on_clock(self, msg):
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
