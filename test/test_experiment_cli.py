@@ -33,9 +33,15 @@ def test_plan_goes_home_initial_position_laps():
 
 def test_session_spec_carries_the_lap_timing(tmp_path):
     args = argparse.Namespace(out=str(tmp_path), period=8.0, laps=2, no_learning=True,
-                              mode='lockstep', config=None, condition='ideal')
+                              mode='lockstep', config=None, condition='ideal',
+                              kp_ramp_start='lemniscate')
     plan = experiment.make_plan(8.0, 2)
     spec = experiment.session_spec(args, 'region', '/w.npz', plan, 2)
+    ramp = [a for a in spec['controller_ros_args'] if a.startswith('kp_ramp_start_time:=')]
+    assert len(ramp) == 1 and float(ramp[0].split('=')[1]) == pytest.approx(plan.shape_start)
+    args.kp_ramp_start = 'plan'
+    assert 'kp_ramp_start_time:=0.000000000' in experiment.session_spec(
+        args, 'region', '/w.npz', plan, 2)['controller_ros_args']
     meta = dict(a.split('=', 1) for a in spec['recorder_args']
                 [spec['recorder_args'].index('--metadata') + 1:])
     assert float(meta['lap_start']) == pytest.approx(experiment.START + plan.shape_start)
@@ -87,7 +93,12 @@ def test_summary_table_formats_rows():
     row = {'variant': 'region', 'wall_seconds': 12.0,
            'last_lap': {'rms_norm': 0.0015, 'max_norm': 0.003, 'frac_within_b': 0.5,
                         'frac_within_2b': 0.99},
+           'lap_figures': [{'rms_norm': 0.004, 'max_norm': 0.009, 'frac_within_b': 0.1,
+                            'frac_within_1_1b': 0.2},
+                           {'rms_norm': 0.0015, 'max_norm': 0.003, 'frac_within_b': 0.5,
+                            'frac_within_1_1b': 0.875}],
            'estimated_rms': {'approach': {'l1': 0.002}, 'last_lap': {'l1': 0.001}}}
     text = table([row])
     assert 'region' in text and '1.50' in text and '99.0' in text and '2.00 -> 1.00' in text
+    assert 'lap 1: 4.00 / 9.00, 20.0 %' in text and 'lap 2: 1.50 / 3.00, 87.5 %' in text
     json.dumps(row)

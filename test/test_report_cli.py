@@ -47,7 +47,7 @@ def test_report_metrics_equal_direct_computation(tmp_path, capsys, plain_recorde
         assert lap['saturation'] == {'damped': int(data['damped'][mask].sum()),
                                      'velocity_scaled': int(data['velocity_scaled'][mask].sum())}
     for name in ('estimated_error_l1.png', 'estimated_error_l2.png', 'tracking_error.png',
-                 'trajectory_3d.png', 'results.png'):
+                 'trajectory_3d.png', 'results.png', 'lap_errors.png'):
         assert (tmp_path / 'out' / name).read_bytes()[:4] == b'\x89PNG'
     err = capsys.readouterr().err
     assert '100 %' in err

@@ -29,6 +29,9 @@ def test_error_stats_by_hand():
     assert st['rms_axis'][2] == pytest.approx(0.003 / 2.0)
     assert st['frac_within_b'] == pytest.approx(0.5)    # rows 0 and 3
     assert st['frac_within_2b'] == pytest.approx(0.75)  # row 2 (3 mm) is outside 2 mm
+    assert st['frac_within_1_1b'] == pytest.approx(0.5)  # 1.5 mm > 1.1 mm
+    near = metrics.error_stats(np.array([[0.00105, 0.0, 0.0]]), bound=0.001)
+    assert near['frac_within_1_1b'] == 1.0 and near['frac_within_b'] == 0.0
     assert metrics.error_stats(np.zeros((0, 3)), 0.001)['rms_norm'] is None
 
 

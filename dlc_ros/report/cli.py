@@ -133,6 +133,10 @@ def run_report(path, out_dir, lap_start=None, lap_period=None, laps=None, bound=
         if cfg['condition_description']:
             title += f"\ncondition {cfg['condition_description']}"
         paths = write_figures(run, out_dir, t0, bound, title)
+        if report['laps']:
+            from dlc_ros.report.figures import plot_laps
+            paths.append(plot_laps(report['laps'], os.path.join(out_dir, 'lap_errors.png'),
+                                   f'{title}: error per lap'))
         report['figures'] = [os.path.basename(p) for p in paths]
     with open(os.path.join(out_dir, 'metrics.json'), 'w', encoding='utf-8') as stream:
         json.dump(report, stream, indent=2)
@@ -152,6 +156,7 @@ def summary_lines(report):
             continue
         lines.append(f"lap {lap['lap']}: RMS|dx| {tr['rms_norm'] * 1e3:.3f} mm, "
                      f"max {tr['max_norm'] * 1e3:.3f} mm, within b {tr['frac_within_b']:.1%}, "
+                     f"within 1.1b {tr['frac_within_1_1b']:.1%}, "
                      f"within 2b {tr['frac_within_2b']:.1%} ({tr['samples']} samples)")
     return lines
 

@@ -64,6 +64,28 @@ def _save(fig, path):
     return path
 
 
+def plot_laps(laps, path, title='Error per lap'):
+    """
+    Write the learning curve: RMS and max |dx| of every lap (report laps), log scale.
+
+    ``laps`` is the report's list of lap metrics; laps without samples are
+    left out.  Returns the path.
+    """
+    k = [lap['lap'] for lap in laps if lap['tracking']['samples']]
+    rms = [lap['tracking']['rms_norm'] * 1e3 for lap in laps if lap['tracking']['samples']]
+    mx = [lap['tracking']['max_norm'] * 1e3 for lap in laps if lap['tracking']['samples']]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.semilogy(k, rms, 'o-', label='RMS |dx|')
+    ax.semilogy(k, mx, 's--', label='max |dx|')
+    ax.set_xlabel('lap')
+    ax.set_ylabel('tracking error (mm)')
+    ax.set_xticks(k)
+    ax.set_title(title)
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend()
+    return _save(fig, path)
+
+
 def write_figures(run, out_dir, t0, bound=None, title='Results'):
     """
     Write every figure of ``run`` (a RunData) into ``out_dir``; return the paths.

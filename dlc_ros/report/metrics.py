@@ -45,14 +45,15 @@ def error_stats(dx, bound):
     Summarise tracking errors ``dx`` (N, 3) against the region bound ``b``.
 
     Returns samples, RMS and max of |Δx| (m), per-axis RMS and max |Δx_i|
-    (m), and the fraction of samples with every |Δx_i| ≤ b and ≤ 2b (the
-    paper's region; b is the eq16 bound).  Empty input gives None values.
+    (m), and the fraction of samples with every |Δx_i| ≤ b, ≤ 1.1 b and ≤ 2b
+    (the paper's region; b is the eq16 bound).  Empty input gives None values.
     """
     dx = np.asarray(dx, dtype=float).reshape(-1, 3)
     n = len(dx)
     if n == 0:
         return {'samples': 0, 'rms_norm': None, 'max_norm': None, 'rms_axis': None,
-                'max_abs_axis': None, 'frac_within_b': None, 'frac_within_2b': None}
+                'max_abs_axis': None, 'frac_within_b': None, 'frac_within_1_1b': None,
+                'frac_within_2b': None}
     norm = np.linalg.norm(dx, axis=1)
     worst = np.max(np.abs(dx), axis=1)
     return {
@@ -62,6 +63,7 @@ def error_stats(dx, bound):
         'rms_axis': np.sqrt(np.mean(dx ** 2, axis=0)).tolist(),
         'max_abs_axis': np.max(np.abs(dx), axis=0).tolist(),
         'frac_within_b': float(np.mean(worst <= bound)),
+        'frac_within_1_1b': float(np.mean(worst <= 1.1 * bound)),
         'frac_within_2b': float(np.mean(worst <= 2.0 * bound)),
     }
 

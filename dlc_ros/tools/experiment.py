@@ -7,6 +7,7 @@ Run the paper's experiment in simulation (executable ``experiment``).
                (default DIR: a new runs/<UTC time>, runs/latest links to it)
                [--mode lockstep|realtime] [--weights FILE] [--no-learning] [--config YAML]
                [--condition ideal|camera|tool|camera+tool]
+               [--kp-ramp-start lemniscate|plan]
 
 Section 4 of Matsuno and Cheah, end to end over ROS 2: pre-train near home
 (``pretrain``, cached as DIR/pretrained.npz), then per variant start the
@@ -16,7 +17,14 @@ weights) and the recorder as separate processes, publish the desired
 trajectory home -> initial position -> lemniscate laps, record every contract
 topic to DIR/<variant>/run.mcap, stop, and write the report
 (DIR/<variant>/metrics.json and figures).  Child logs: DIR/<variant>/logs/.
-DIR/summary.json and the printed table summarise all variants.
+DIR/summary.json and the printed table summarise all variants (the last
+lap, then RMS / max |dx| and the share within 1.1 b of every lap).
+
+k_p ramp clock (``--kp-ramp-start``): the paper's k_p(t) uses t/T with T
+the lemniscate's end time, so ``lemniscate`` (default) starts the ramp with
+the first lap (the controller's kp_ramp_start_time = Plan.shape_start, 15 s
+of moves before it at k_p = k_0); ``plan`` starts it with the trajectory
+(at home), so k_p is already 8.4 when the lemniscate starts (T = 20 s).
 """
 
 import argparse
@@ -104,6 +112,8 @@ def session_spec(args, variant, weights, plan, num_modules):
     if args.config:
         ctrl += ['--params-file', os.path.abspath(args.config)]
     ctrl += ['-p', 'use_sim_time:=true', '-p', f'weights_file:={weights}']
+    ramp_start = plan.shape_start if args.kp_ramp_start == 'lemniscate' else 0.0
+    ctrl += ['-p', f'kp_ramp_start_time:={ramp_start:.9f}']
     if args.no_learning:
         ctrl += ['-p', 'learning_enabled:=false']
     ctrl += cond_ctrl
@@ -159,6 +169,9 @@ def build_parser():
                         'ideal (default), camera, tool, camera+tool')
     p.add_argument('--config', metavar='YAML', help='extra controller params file applied '
                    'after config/experiment_<variant>.yaml')
+    p.add_argument('--kp-ramp-start', choices=('lemniscate', 'plan'), default='lemniscate',
+                   help='k_p ramp clock: lemniscate (starts with the first lap, the paper\'s '
+                        't/T; default) or plan (starts with the trajectory at home)')
     return p
 
 

@@ -46,7 +46,10 @@ def row(variant, report, spec, session):
         'sim_events': session.get('sim_events', []),
         'run_dir': spec['run_dir'], 'laps': len(laps),
         'last_lap': {k: tr[k] for k in ('samples', 'rms_norm', 'max_norm', 'frac_within_b',
-                                        'frac_within_2b')},
+                                        'frac_within_1_1b', 'frac_within_2b')},
+        'lap_figures': [{k: lap['tracking'][k] for k in ('rms_norm', 'max_norm',
+                                                         'frac_within_b', 'frac_within_1_1b')}
+                        for lap in laps],
         'first_lap_rms_norm': first['tracking']['rms_norm'],
         'estimated_rms': {'approach': _est(approach), 'first_lap': _est(first),
                           'last_lap': _est(last)},
@@ -67,8 +70,19 @@ def _pct(v):
     return '-' if v is None else f'{v * 100:.1f}'
 
 
+def lap_lines(rows):
+    """Return the printed learning curves: RMS, max and share within 1.1 b of every lap."""
+    lines = ['per lap: RMS / max |dx| mm, share of the lap with every axis within 1.1 b']
+    for r in rows:
+        cells = [f'lap {k}: {_mm(f["rms_norm"])} / {_mm(f["max_norm"])}, '
+                 f'{_pct(f["frac_within_1_1b"])} %'
+                 for k, f in enumerate(r.get('lap_figures', []), start=1)]
+        lines.append(f'{r["variant"]:<9} ' + ('; '.join(cells) or '-'))
+    return '\n'.join(lines)
+
+
 def table(rows):
-    """Return the printed summary: the last lap of every variant."""
+    """Return the printed summary: the last lap of every variant, then every lap."""
     modules = sorted({m for r in rows for m in r['estimated_rms']['last_lap']})
     head = (f'{"variant":<9} {"RMS|dx| mm":>10} {"max mm":>7} {"in b %":>7} {"in 2b %":>8} '
             + ' '.join(f'{"est " + m + " mm":>16}' for m in modules) + f' {"wall s":>7}')
@@ -83,7 +97,7 @@ def table(rows):
         lines.append(f'{r["variant"]:<9} {_mm(t["rms_norm"]):>10} {_mm(t["max_norm"]):>7} '
                      f'{_pct(t["frac_within_b"]):>7} {_pct(t["frac_within_2b"]):>8} {est} '
                      f'{r["wall_seconds"]:>7.1f}')
-    return '\n'.join(lines)
+    return '\n'.join(lines) + '\n' + lap_lines(rows)
 
 
 def write(out_dir, rows, wall, options):
