@@ -31,6 +31,9 @@ def test_interface_doc_lists_every_topic_service_and_parameter():
     for spec in list(cp.ALL_SPECS) + list(SIM_PARAMS):
         assert f'| `{spec.name}` |' in doc, spec.name
     assert 'controller\'s clock' in doc and 'use_sim_time' in doc
+    from dlc_ros.contract import Status
+    for status in Status:
+        assert f'| `{status.name}` ({status.value}) | {status.level} |' in doc, status
 
 
 def test_readme_points_at_the_interface_doc_and_cites_no_missing_file():
