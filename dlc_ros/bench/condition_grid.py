@@ -10,6 +10,7 @@ condition (``deep_overrides``, no per-condition tuning).
 """
 
 import concurrent.futures
+import json
 import os
 
 import numpy as np
@@ -27,36 +28,82 @@ def _job(args):
                             seed=seed)
 
 
+#: Controllers whose run does not depend on the seed when the sensor is exact (no
+#: noise): no seeded prior (A0 is told J, A4 starts from the true J at home).
+SEED_FREE = ('A0_known_jacobian', 'A4_broyden', 'A4_rls')
+
+
+def seed_free(name, cond):
+    """Tell whether controller ``name`` gives the same run for every seed under ``cond``."""
+    c = conditions.get(cond)
+    return name in SEED_FREE and not c.sensor.get('pose_noise_std')
+
+
 def run(controllers, trajectories, condition_names, seeds, laps=3, quick=False,
-        deep_overrides=None, workers=2, log=print):
-    """Return the list of run dicts of the whole grid (seeds: an iterable of ints)."""
+        deep_overrides=None, workers=2, log=print, checkpoint=None):
+    """
+    Return the list of run dicts of the whole grid (seeds: an iterable of ints).
+
+    Jobs run in the order of ``condition_names``.  A seed-free run (see
+    :func:`seed_free`) runs once and its row is copied to the other seeds
+    (``copied_from_seed``).  ``checkpoint``: a JSON-lines file every finished
+    row is appended to; rows already in it are not run again (resume).
+    """
     for name in condition_names:
         conditions.get(name)  # refuse an unknown condition before any work
     config = configs(deep_overrides)[1]
     for seed in seeds:  # pre-train (cached) here, not in racing workers
         pretrained_weights(config, log=log, seed=seed)
-    jobs = []
+    seeds = list(seeds)
+    jobs, copies = [], []
     for cond in condition_names:
         for kind in trajectories:
             period = (8.0 if kind == 'lemniscate' else 5.0) if quick else None
             for name in controllers:
                 for seed in seeds:
+                    key = (name, kind, cond, seed)
+                    if seed != seeds[0] and seed_free(name, cond):
+                        copies.append(key)
+                        continue
                     jobs.append((name, kind, cond, seed, laps, period, deep_overrides))
-    log(f'{len(jobs)} runs on {workers} worker(s) (load average '
+    done = _read_checkpoint(checkpoint)
+    todo = [j for j in jobs if j[:4] not in done]
+    log(f'{len(jobs)} runs ({len(todo)} to do, {len(copies)} seed-free copies) on '
+        f'{workers} worker(s) (load average '
         f'{", ".join(f"{v:.1f}" for v in os.getloadavg())})')
-    rows = []
+    rows = [done[j[:4]] for j in jobs if j[:4] in done]
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_job, job): job for job in jobs}
+        futures = {pool.submit(_job, job): job for job in todo}
         for k, fut in enumerate(concurrent.futures.as_completed(futures), 1):
             row = fut.result()
             rows.append(row)
-            log(f'  [{k}/{len(jobs)}] {row["condition"]:11s} {row["trajectory"]:10s} '
+            if checkpoint:
+                with open(checkpoint, 'a', encoding='utf-8') as stream:
+                    stream.write(json.dumps(row, default=float) + '\n')
+            log(f'  [{k}/{len(todo)}] {row["condition"]:11s} {row["trajectory"]:10s} '
                 f'{row["controller"]:20s} seed {row["seed"]}: last-lap rms '
                 f'{_fmt(row["last_lap_rms_mm"])} mm{_flags(row)} ({row["wall_s"]:.0f} s)')
+    by_key = {(r['controller'], r['trajectory'], r['condition'], r['seed']): r for r in rows}
+    for name, kind, cond, seed in copies:
+        row = dict(by_key[(name, kind, cond, seeds[0])], seed=seed, copied_from_seed=seeds[0])
+        rows.append(row)
     order = {j[:4]: i for i, j in enumerate(jobs)}
-    rows.sort(key=lambda r: order[(r['controller'], r['trajectory'], r['condition'],
-                                   r['seed'])])
+    order.update({c: order[c[:3] + (seeds[0],)] for c in copies})
+    rows.sort(key=lambda r: (order[(r['controller'], r['trajectory'], r['condition'],
+                                    r['seed'])], r['seed']))
     return rows
+
+
+def _read_checkpoint(path):
+    """Return {(controller, trajectory, condition, seed): row} of a JSON-lines checkpoint."""
+    done = {}
+    if path and os.path.exists(path):
+        with open(path, encoding='utf-8') as stream:
+            for line in stream:
+                if line.strip():
+                    r = json.loads(line)
+                    done[(r['controller'], r['trajectory'], r['condition'], r['seed'])] = r
+    return done
 
 
 def aggregate(rows):

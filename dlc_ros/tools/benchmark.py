@@ -68,6 +68,9 @@ def _parser():
     p.add_argument('--workers', type=int, default=2,
                    help='worker processes with --condition (default 2)')
     p.add_argument('--figure', metavar='FILE', help='with --condition: comparison figure (PNG)')
+    p.add_argument('--checkpoint', metavar='FILE',
+                   help='with --condition: append each finished run to FILE (JSON lines) '
+                        'and skip the runs already in it (resume)')
     p.add_argument('--kp-ramp-start', choices=('lemniscate', 'plan'), default='lemniscate',
                    help='k_p ramp clock: lemniscate (the first lap starts it, the paper\'s t/T; '
                         'default) or plan (the trajectory start)')
@@ -226,7 +229,7 @@ def _condition_grid(args, out, overrides):
     controllers = args.controllers or list(NAMES)
     rows = grid.run(controllers, _kinds(args), names, range(args.seeds), laps=args.laps,
                     quick=args.quick, deep_overrides=overrides, workers=args.workers,
-                    log=_log)
+                    log=_log, checkpoint=args.checkpoint)
     agg = grid.aggregate(rows)
     out['deep_overrides'] = overrides
     out['conditions'] = {n: describe(get(n)) for n in names}
