@@ -79,3 +79,37 @@ def test_sim_markers_draw_the_arm_from_forward_kinematics():
     assert [ell.scale.x, ell.scale.y, ell.scale.z] == pytest.approx(diameters.tolist())
     draw.reset_trail()
     assert len(draw.trail) == 0
+
+
+class _FakeNode:
+    def __init__(self):
+        self.published = []
+
+    def create_publisher(self, kind, topic, qos):
+        node = self
+
+        class Pub:
+            def publish(self, msg):
+                node.published.append(msg)
+        return Pub()
+
+
+def test_controller_markers_delete_the_path_when_the_trajectory_is_dropped():
+    from builtin_interfaces.msg import Time
+    from dlc_ros.nodes.controller_markers import ControllerMarkers
+    node = _FakeNode()
+    draw = ControllerMarkers(node)
+    draw.set_path(np.zeros((5, 3)))
+    draw.on_step(Time(sec=1), np.zeros(3), np.zeros(3), np.eye(3))
+    assert {m.ns for a in node.published for m in a.markers} == {
+        'desired_path', 'desired', 'jacobian_learned'}
+    node.published.clear()
+    draw.sync(True, Time(sec=2))
+    assert not node.published
+    draw.sync(False, Time(sec=2))
+    (deleted,) = node.published
+    assert {(m.ns, m.action) for m in deleted.markers} == {
+        ('desired_path', Marker.DELETE), ('desired', Marker.DELETE),
+        ('jacobian_learned', Marker.DELETE)}
+    draw.sync(False, Time(sec=3))
+    assert len(node.published) == 1  # deleted once

@@ -6,7 +6,9 @@ point and the ellipsoid of the learned J_hat at the measured tool position
 (same scale as the simulator's true-J ellipsoid, dlc_ros.ros.markers).  The
 desired path of the active trajectory (at most PATH_POINTS points) when a
 trajectory is accepted and then once per PATH_PERIOD s, so a viewer joining
-or seeking in a recording finds it.
+or seeking in a recording finds it; deleted (with x_d and the ellipsoid)
+when the controller drops its trajectory, so nothing shows a path that is
+no longer followed.
 """
 
 from visualization_msgs.msg import MarkerArray
@@ -35,6 +37,14 @@ class ControllerMarkers:
         """Take the positions (N, 3) of a newly accepted trajectory; drawn at the next step."""
         self._path = mk.decimate(positions, PATH_POINTS)
         self._path_gate = mk.RateGate(1.0 / PATH_PERIOD)
+
+    def sync(self, trajectory_active, stamp):
+        """Delete the drawn path, x_d and J_hat once no trajectory is active (called at ~2 Hz)."""
+        if trajectory_active or self._path is None:
+            return
+        self._path = None
+        self.pub.publish(mk.array([mk.delete(ns, stamp) for ns in
+                                   ('desired_path', 'desired', 'jacobian_learned')]))
 
     def on_step(self, stamp, x, x_d, jacobian):
         """Publish what is due at step ``stamp``: x, x_d (3,) m, J_hat (3, m)."""

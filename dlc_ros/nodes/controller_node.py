@@ -360,6 +360,7 @@ class ControllerNode(WeightsServices, Node):
         self.board.put('paused', self.paused)
         self.board.put('trajectory_active', self.tracker.active)
         self.io.publish_diagnostics(self.board.render(stamp))
+        self.io.markers.sync(self.tracker.active, stamp)
 
     def _autosave(self):
         if self.p['autosave_path']:

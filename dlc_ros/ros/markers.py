@@ -137,6 +137,13 @@ def ellipsoid(ns, stamp, centre, jacobian, scale=ELLIPSOID_SCALE):
     return msg
 
 
+def delete(ns, stamp, marker_id=0):
+    """Return a DELETE of marker ``ns``/``marker_id``."""
+    msg = marker(ns, Marker.SPHERE, stamp)
+    msg.id, msg.action = marker_id, Marker.DELETE
+    return msg
+
+
 def _place(msg, centre):
     p = msg.pose.position
     p.x, p.y, p.z = (float(v) for v in centre)
