@@ -9,6 +9,7 @@ from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.ros import controller_params as cp
 from dlc_ros.contract import contract_topics, TRAJECTORY
 from dlc_ros.ros.topics import message_type
+from dlc_ros.tools import param_tables
 from sim_bridge.sim_params import SIM_PARAMS
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -30,6 +31,10 @@ def test_interface_doc_lists_every_topic_service_and_parameter():
         assert f'`{service}`' in doc, service
     for spec in list(cp.ALL_SPECS) + list(SIM_PARAMS):
         assert f'| `{spec.name}` |' in doc, spec.name
+    # defaults, ranges and descriptions are the declared ones
+    assert param_tables.tables() in doc, (
+        'parameter tables out of date: python -m dlc_ros.tools.param_tables --write '
+        'docs/interface.md')
     assert 'controller\'s clock' in doc and 'use_sim_time' in doc
     from dlc_ros.contract import Status
     for status in Status:
