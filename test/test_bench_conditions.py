@@ -43,3 +43,5 @@ def test_grid_copies_seed_free_runs_and_resumes(monkeypatch, tmp_path):
     assert s['rms_mean'] == np.mean([1.0, 2.0, 3.0]) and (s['rms_min'], s['rms_max']) == (1, 3)
     text = grid.tables(agg, ['deep_tracking', 'A4_broyden'], ['circle'], ['ideal', 'camera'])
     assert '| deep_tracking' in text and '2 [1-3]' in text
+    compact = grid.compact_table(agg, ['deep_tracking'], ['circle'], ['ideal', 'camera'])
+    assert 'camera (circ)' in compact and compact.rstrip().endswith('2 |')

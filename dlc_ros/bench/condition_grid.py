@@ -142,6 +142,31 @@ def tables(agg, controllers, trajectories, condition_names):
     return '\n\n'.join(texts)
 
 
+def compact_table(agg, controllers, trajectories, condition_names):
+    """Return one Markdown table: per condition, the mean last-lap RMS mm of each trajectory."""
+    rows = []
+    for name in controllers:
+        cells = [name]
+        for cond in condition_names:
+            parts = []
+            for kind in trajectories:
+                s = agg.get((kind, cond, name))
+                parts.append('n/a' if not s else _short(s))
+            cells.append(' / '.join(parts))
+        rows.append(cells)
+    kinds = ' / '.join(t[:4] for t in trajectories)
+    head = ('controller', *(f'{c} ({kinds})' for c in condition_names))
+    return render(head, rows, ('s',) * (len(condition_names) + 1))
+
+
+def _short(s):
+    if s['rms_mean'] is None or s['diverged'] == s['seeds']:
+        return 'diverged'
+    text = f'{s["rms_mean"]:.3g}'
+    bad = max(s['diverged'], s['error_runs'])
+    return text + (f' ({bad}/{s["seeds"]} failed)' if bad else '')
+
+
 def figure(agg, controllers, trajectories, condition_names, path, title=''):
     """Write one figure: grouped bars of mean last-lap RMS (log scale) per condition."""
     import matplotlib

@@ -236,7 +236,8 @@ def _condition_grid(args, out, overrides):
     out['tracking'] = rows
     out['condition_summary'] = [dict(trajectory=k[0], condition=k[1], controller=k[2], **v)
                                 for k, v in agg.items()]
-    text = grid.tables(agg, controllers, _kinds(args), names)
+    text = (grid.compact_table(agg, controllers, _kinds(args), names) + '\n\n'
+            + grid.tables(agg, controllers, _kinds(args), names))
     if args.figure:
         grid.figure(agg, controllers, _kinds(args), names, args.figure)
         text += f'\n\nfigure written to {args.figure}'
