@@ -58,7 +58,7 @@ def gain_overrides(alpha, beta, extra=None):
 def _job(args):
     name, kind, alpha, beta, seed, prior, laps, period, extra = args
     try:
-        os.nice(10)
+        os.nice(max(0, 10 - os.nice(0)))         # nice 10 (not more if the parent already is)
     except OSError:
         pass
     row = tracking.run_one(name, kind, laps=laps, lap_period=period, log=lambda *_: None,

@@ -24,10 +24,10 @@ Trajectories (DESIGN.md section 5, dlc_ros.trajectory.compose):
   8 s move to the initial position (learning on), then the laps start at
   once with x_d(0) = c + r1 0.24 m away (no approach segment).
 
-The k_p ramp clock (``kp_ramp_start``): ``lemniscate`` (default, the
-paper's t / T read on the clock of the shape) starts the ramp when the first
-lap starts (kp_ramp_start_time = shape start, k_p = k_0 before); ``plan``
-starts it with the trajectory (at home).
+The k_p ramp clock (``kp_ramp_start``): ``plan`` (default) starts it with
+the trajectory (at home); ``lemniscate`` (the paper's t / T read on the
+clock of the shape) starts the ramp when the first lap starts
+(kp_ramp_start_time = shape start, k_p = k_0 before).
 """
 
 import time
@@ -49,7 +49,7 @@ LISSAJOUS = dict(centre=(0.15, -0.45, 0.15), a=0.08, u=(0.8, 0.6, 0.0), b=0.05,
                  v=(0.0, 0.0, 1.0), period=12.0)
 #: Trajectory kinds of make_plan.
 KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
-KP_RAMP_STARTS = ('lemniscate', 'plan')
+KP_RAMP_STARTS = ('plan', 'lemniscate')
 
 
 def lissajous(t, period, laps, centre, a, u, b, v):
@@ -97,7 +97,7 @@ def make_plan(kind, home_x, laps=3, lap_period=None):
 
 
 def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
-            condition='ideal', seed=0, kp_ramp_start='lemniscate', prior=None):
+            condition='ideal', seed=0, kp_ramp_start='plan', prior=None):
     """
     Run controller ``name`` on trajectory ``kind``; return a dict of figures.
 
@@ -188,7 +188,7 @@ def _matched_step(ctrl, matcher, t, q, qdot, plan, i, dt):
 
 
 def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=False,
-        log=print, deep_overrides=None, kp_ramp_start='lemniscate'):
+        log=print, deep_overrides=None, kp_ramp_start='plan'):
     """Run every controller on every trajectory; return a list of result dicts."""
     rows = []
     for kind in trajectories:

@@ -71,9 +71,9 @@ def _parser():
     p.add_argument('--checkpoint', metavar='FILE',
                    help='with --condition: append each finished run to FILE (JSON lines) '
                         'and skip the runs already in it (resume)')
-    p.add_argument('--kp-ramp-start', choices=('lemniscate', 'plan'), default='lemniscate',
-                   help='k_p ramp clock: lemniscate (the first lap starts it, the paper\'s t/T; '
-                        'default) or plan (the trajectory start)')
+    p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='plan',
+                   help='k_p ramp clock: plan (the trajectory start; default) or lemniscate '
+                        '(the first lap starts it, the paper\'s t/T; see docs/gains.md)')
     g = p.add_argument_group('sweep')
     g.add_argument('--alphas', nargs='+', type=float, default=None,
                    help='learning gains (every alpha_*) of the sweep (default 16 64 256)')

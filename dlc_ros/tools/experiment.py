@@ -20,11 +20,15 @@ topic to DIR/<variant>/run.mcap, stop, and write the report
 DIR/summary.json and the printed table summarise all variants (the last
 lap, then RMS / max |dx| and the share within 1.1 b of every lap).
 
-k_p ramp clock (``--kp-ramp-start``): the paper's k_p(t) uses t/T with T
-the lemniscate's end time, so ``lemniscate`` (default) starts the ramp with
-the first lap (the controller's kp_ramp_start_time = Plan.shape_start, 15 s
-of moves before it at k_p = k_0); ``plan`` starts it with the trajectory
-(at home), so k_p is already 8.4 when the lemniscate starts (T = 20 s).
+k_p ramp clock (``--kp-ramp-start``, region control only; tracking control
+has k_p = 10 fixed): ``plan`` (default) starts the ramp with the trajectory
+at home, so k_p is 8.4 when the lemniscate starts (T = 20 s); ``lemniscate``
+is the paper's t/T read on the lemniscate clock (the controller's
+kp_ramp_start_time = Plan.shape_start): k_p = k_0 = 0.01 through the 15 s of
+moves before the first lap.  The paper has no moves under the controller
+before its lap; here k_p = 0.01 lets the error grow to 40-70 mm on the way
+and the region error then trips the command guard (docs/gains.md), so the
+paper's reading is not the default.
 """
 
 import argparse
@@ -169,9 +173,9 @@ def build_parser():
                         'ideal (default), camera, tool, camera+tool')
     p.add_argument('--config', metavar='YAML', help='extra controller params file applied '
                    'after config/experiment_<variant>.yaml')
-    p.add_argument('--kp-ramp-start', choices=('lemniscate', 'plan'), default='lemniscate',
-                   help='k_p ramp clock: lemniscate (starts with the first lap, the paper\'s '
-                        't/T; default) or plan (starts with the trajectory at home)')
+    p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='plan',
+                   help='k_p ramp clock: plan (starts with the trajectory at home; default) or '
+                        'lemniscate (starts with the first lap, the paper\'s t/T)')
     return p
 
 
