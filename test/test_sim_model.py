@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from dlc_ros import robots
 from dlc_ros.robots import ur5e_mjcf as ur5e_model
 from dlc_ros.robots.ur5e import HOME_Q, JOINT_NAMES, tool0_pose
 
@@ -59,3 +60,35 @@ def test_centre_of_mass_matches_table():
     for i in range(6):
         expected = frames[i + 1] @ np.r_[ur5e_model.COMS[i], 1.0]
         np.testing.assert_allclose(data.xipos[i + 1], expected[:3], atol=1e-9)
+
+
+@pytest.mark.parametrize('name', robots.ROBOTS)
+def test_every_robot_model_matches_its_description(name):
+    """tool0 is the DH flange, joints and limits are the description's, gravity is held."""
+    robot = robots.get(name)
+    arm = mujoco.MjModel.from_xml_string(robot.build_mjcf())
+    data = mujoco.MjData(arm)
+    site = arm.site('tool0').id
+    assert [arm.joint(i).name for i in range(arm.njnt)] == list(robot.joint_names)
+    np.testing.assert_allclose(arm.jnt_range, np.c_[robot.lower, robot.upper])
+    np.testing.assert_allclose(arm.actuator_ctrlrange[:, 1], robot.velocity_limits)
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(robot.lower, robot.upper, size=(100, robot.num_joints)):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(arm, data)
+        pose = robot.tool0_pose(q)
+        np.testing.assert_allclose(data.site_xpos[site], pose[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(data.site_xmat[site].reshape(3, 3), pose[:3, :3], atol=1e-9)
+    mujoco.mj_resetData(arm, data)
+    data.qpos[:] = robot.home
+    for _ in range(1000):
+        mujoco.mj_step(arm, data)
+    np.testing.assert_allclose(data.qpos, robot.home, atol=1e-6)
+    assert not robot.limit_problem(robot.home)
+
+
+def test_panda_flange_at_the_ready_pose():
+    """Franka's ready pose puts the flange 0.307 m in front of the base, 0.590 m up."""
+    panda = robots.get('panda')
+    np.testing.assert_allclose(panda.tool0_position(panda.home), [0.30689, 0.0, 0.59028],
+                               atol=1e-5)

@@ -10,7 +10,7 @@ of an arm by name (one of :data:`ROBOTS`).
 import importlib
 
 #: Robot name -> module holding its DESCRIPTION.
-_MODULES = {'ur5e': 'dlc_ros.robots.ur5e'}
+_MODULES = {'ur5e': 'dlc_ros.robots.ur5e', 'panda': 'dlc_ros.robots.panda'}
 
 #: Names accepted by :func:`get`; the first is the default arm.
 ROBOTS = tuple(_MODULES)

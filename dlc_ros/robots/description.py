@@ -24,7 +24,10 @@ class RobotDescription:
     ``lower``/``upper``: joint position limits (rad); ``velocity_limits``
     (rad/s); ``home``: the rest pose (rad); ``controlled_joints``: the joints
     the learned Jacobian drives by default; ``build_mjcf(timestep, gravity)``
-    returns the MuJoCo model (site ``tool0`` at the DH flange).
+    returns the MuJoCo model (site ``tool0`` at the DH flange);
+    ``experiment_offset`` (3,) m: the translation that moves the paper's
+    lemniscate and initial position (Section 4, placed for the UR5e) into
+    this arm's workspace.
     """
 
     name: str
@@ -36,6 +39,7 @@ class RobotDescription:
     home: np.ndarray
     controlled_joints: tuple
     build_mjcf: Callable
+    experiment_offset: tuple = (0.0, 0.0, 0.0)
 
     @property
     def num_joints(self):
