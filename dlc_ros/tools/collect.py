@@ -1,12 +1,13 @@
 """
-Pre-training data near home from the MuJoCo UR5e core (no ROS), Section 4.
+Pre-training data near home from the MuJoCo arm core (no ROS), Section 4.
 
 The paper pre-trains the network offline on (q, qdot, xdot) collected only
-in a region around home.  Here the three major joints of
+in a region around home.  Here the controlled joints of the robot
+description (``robot``; UR5e: the three major joints, Panda: all seven) of
 :class:`sim_bridge.sim_core.ArmSim` follow a smooth random reference q_ref
 (minimum-jerk moves between random waypoints inside +-box of home, see
 :func:`reference`), commanded as qdot = qdot_ref + k (q_ref - q)
-(wrists zero velocity).  The measured tool0 position x and q are sampled
+(the other joints zero velocity, held at home).  The measured tool0 position x and q are sampled
 every control period (500 Hz) and the velocities come from central
 differences of the *measured* signals (dlc_ros.core.dataset.dataset_from_time_series),
 so nothing here hands the learner the true Jacobian.  A seeded random subset
@@ -15,40 +16,54 @@ of the samples (far apart in time, so nearly independent) is the dataset.
 Also: :func:`jacobian_errors`, the relative error of J_hat against the
 simulator's exact Jacobian at given configurations (evaluation only), and
 :func:`lemniscate_configurations`, joint angles on the paper's lemniscate
-(Newton's method on the DH kinematics), where that error is reported.
+(moved by the robot's ``experiment_offset``; Newton's method on the DH
+kinematics), where that error is reported.
 """
 
 import numpy as np
 
+from dlc_ros import robots
 from dlc_ros.core.dataset import dataset_from_time_series, make_dataset
 from dlc_ros.trajectory import compose, shapes
-from dlc_ros.robots import ur5e as kin
 from sim_bridge.sim_core import ArmSim
 
-MAJOR = 3  # shoulder_pan, shoulder_lift, elbow
 SEGMENT = (0.4, 1.2)  # s, range of the durations of the moves between waypoints
 FEEDBACK = 5.0  # 1/s, pulls q back onto q_ref (servo lag, clamping)
 
 
-def reference(rng, box, duration):
+def _arm(robot):
+    """Return (description, controlled joint indices) of a robot name or description."""
+    arm = robots.get(robot) if isinstance(robot, str) else robot
+    return arm, arm.controlled_indices()
+
+
+def full_angles(robot, q):
+    """Return the n joint angles: q (m,) on the controlled joints, home elsewhere."""
+    arm, idx = _arm(robot)
+    full = np.array(arm.home, dtype=float)
+    full[idx] = q
+    return full
+
+
+def reference(rng, box, duration, home):
     """
-    Return f(t) -> (q_ref (m,), qdot_ref (m,)) for the major joints; |q_ref - home| <= box.
+    Return f(t) -> (q_ref (m,), qdot_ref (m,)) of the controlled joints; |q_ref - home| <= box.
 
     Each joint moves independently through waypoints drawn uniformly in
     [-box, box] around home (the first one is home), each move a
     minimum-jerk profile of random duration in SEGMENT s, so the data cover
     the box evenly and the joint velocities are not correlated.
     """
-    home = kin.HOME_Q[:MAJOR]
+    m = len(home)
     count = int(duration / SEGMENT[0]) + 2
-    points = rng.uniform(-box, box, (MAJOR, count + 1))
+    points = rng.uniform(-box, box, (m, count + 1))
     points[:, 0] = 0.0
-    lengths = rng.uniform(*SEGMENT, (MAJOR, count))
-    starts = np.concatenate([np.zeros((MAJOR, 1)), np.cumsum(lengths, axis=1)], axis=1)
+    lengths = rng.uniform(*SEGMENT, (m, count))
+    starts = np.concatenate([np.zeros((m, 1)), np.cumsum(lengths, axis=1)], axis=1)
 
     def f(t):
-        q, v = np.zeros(MAJOR), np.zeros(MAJOR)
-        for k in range(MAJOR):
+        q, v = np.zeros(m), np.zeros(m)
+        for k in range(m):
             j = min(int(np.searchsorted(starts[k], t, side='right')) - 1, count - 1)
             s = min(max((t - starts[k, j]) / lengths[k, j], 0.0), 1.0)
             step = points[k, j + 1] - points[k, j]
@@ -59,31 +74,33 @@ def reference(rng, box, duration):
     return f
 
 
-def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None):
+def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None,
+            robot=robots.DEFAULT_ROBOT):
     """
     Drive the simulator near home and return (Dataset, info dict).
 
-    samples: dataset size S; box: half-width (rad) around HOME_Q of the
-    major joints; duration (s, default 40 ms of motion per sample, at least
+    samples: dataset size S; box: half-width (rad) around the robot's home
+    of the controlled joints; duration (s, default 40 ms of motion per sample, at least
     60 s) of the recorded motion at the 500 Hz control period.
     info: duration, period, raw sample count, q range (m, 2) rad, qdot RMS.
     """
+    arm, idx = _arm(robot)
     rng = np.random.default_rng(seed)
     duration = max(60.0, 0.04 * samples) if duration is None else float(duration)
-    sim = ArmSim()
+    sim = ArmSim(robot=arm)
     dt = sim.control_period
     steps = int(round(duration / dt))
-    f = reference(rng, box, duration)
+    f = reference(rng, box, duration, arm.home[idx])
     t = np.zeros(steps + 1)
-    q = np.zeros((steps + 1, MAJOR))
+    q = np.zeros((steps + 1, len(idx)))
     x = np.zeros((steps + 1, 3))
-    cmd = np.zeros(6)
+    cmd = np.zeros(arm.num_joints)
     for i in range(steps + 1):
         t[i] = sim.time
-        q[i] = sim.q[:MAJOR]
+        q[i] = sim.q[idx]
         x[i] = sim.tool0_position
         qr, vr = f(t[i])
-        cmd[:MAJOR] = vr + FEEDBACK * (qr - q[i])
+        cmd[idx] = vr + FEEDBACK * (qr - q[i])
         sim.set_velocity_command(cmd)
         sim.step()
         if progress is not None and i % 5000 == 0:
@@ -99,46 +116,50 @@ def collect(samples=3000, box=0.3, seed=0, duration=None, progress=None):
     return ds, info
 
 
-def true_jacobians(qs):
-    """Return the simulator's exact 3x3 position Jacobians (K, 3, 3) at major angles qs."""
-    sim = ArmSim()
+def true_jacobians(qs, robot=robots.DEFAULT_ROBOT):
+    """Return the simulator's exact position Jacobians (K, 3, m) at controlled angles qs."""
+    arm, idx = _arm(robot)
+    sim = ArmSim(robot=arm)
     out = []
     for q in np.atleast_2d(qs):
-        sim.reset(np.concatenate([q, kin.HOME_Q[MAJOR:]]))
-        out.append(sim.jacobian()[:, :MAJOR])
+        sim.reset(full_angles(arm, q))
+        out.append(sim.jacobian()[:, idx])
     return np.array(out)
 
 
-def jacobian_errors(jacobian_fn, qs):
-    """Return the relative errors ||J_hat - J||_F / ||J||_F (K,) at major angles qs (K, 3)."""
+def jacobian_errors(jacobian_fn, qs, robot=robots.DEFAULT_ROBOT):
+    """Return the relative errors ||J_hat - J||_F / ||J||_F (K,) at controlled angles qs (K, m)."""
     qs = np.atleast_2d(qs)
-    truth = true_jacobians(qs)
+    truth = true_jacobians(qs, robot)
     return np.array([np.linalg.norm(jacobian_fn(q) - J) / np.linalg.norm(J)
                      for q, J in zip(qs, truth)])
 
 
-def lemniscate_configurations(count=50, iterations=50):
+def lemniscate_configurations(count=50, iterations=50, robot=robots.DEFAULT_ROBOT):
     """
-    Return major joint angles (count, 3) on one lap of the paper's lemniscate.
+    Return controlled joint angles (count, m) on one lap of the paper's lemniscate.
 
-    Newton's method on the DH kinematics, continued along the path from the
-    paper's initial position (itself reached from home).
+    Newton's method on the DH kinematics (least-norm steps for a redundant
+    arm), continued along the path from the initial position (itself
+    reached from home); the paper's points moved by ``experiment_offset``.
     """
+    arm, idx = _arm(robot)
+    offset = np.asarray(arm.experiment_offset, dtype=float)
     x_lap, _ = shapes.lemniscate(np.linspace(0.0, shapes.PAPER_PERIOD, count,
                                              endpoint=False), shapes.PAPER_PERIOD, 1,
-                                 shapes.PAPER_CENTRE, shapes.PAPER_R1, shapes.PAPER_R2)
-    path = compose.move_plan(kin.tool0_position(kin.HOME_Q), shapes.PAPER_INITIAL_POSITION,
-                             1.0, rate=20.0).positions
-    wrists = kin.HOME_Q[MAJOR:]
-    q = kin.HOME_Q[:MAJOR].copy()
+                                 shapes.PAPER_CENTRE + offset, shapes.PAPER_R1,
+                                 shapes.PAPER_R2)
+    path = compose.move_plan(arm.tool0_position(arm.home),
+                             shapes.PAPER_INITIAL_POSITION + offset, 1.0, rate=20.0).positions
+    q = np.array(arm.home, dtype=float)[idx]
     out = []
     for k, target in enumerate(np.concatenate([path, x_lap])):
         for _ in range(iterations):
-            full = np.concatenate([q, wrists])
-            r = target - kin.tool0_position(full)
+            full = full_angles(arm, q)
+            r = target - arm.tool0_position(full)
             if np.linalg.norm(r) < 1e-10:
                 break
-            q = q + np.linalg.lstsq(kin.position_jacobian(full)[:, :MAJOR], r, rcond=None)[0]
+            q = q + np.linalg.lstsq(arm.position_jacobian(full)[:, idx], r, rcond=None)[0]
         if k >= len(path):
             out.append(q.copy())
     return np.array(out)

@@ -8,8 +8,9 @@ Collect data near home and pre-train the network (executable ``pretrain``).
 
 Section 4 of Matsuno and Cheah: the deep Jacobian network is pre-trained
 offline on data collected only around home.  The data come from the MuJoCo
-UR5e core (no ROS needed, :mod:`dlc_ros.tools.collect`): smooth random motion
-of the three major joints within +-``box`` rad of home, tool0 measured at
+arm core (no ROS needed, :mod:`dlc_ros.tools.collect`; ``--robot``, default
+the UR5e): smooth random motion of the controlled joints (UR5e: the three
+major ones, Panda: all seven) within +-``box`` rad of home, tool0 measured at
 500 Hz, velocities by finite differences of the measurements.  The fit is
 :func:`dlc_ros.core.pretrain.pretrain` (Adam on ||xdot - J_hat(q) qdot||^2,
 then a ridge fit of the module heads Wo_l of eq1).  The output is a weights
@@ -28,13 +29,13 @@ import time
 
 import numpy as np
 
+from dlc_ros import robots
 from dlc_ros.cli import parse
 from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.core.dataset import save_dataset
 from dlc_ros.core.pretrain import pretrain
 from dlc_ros.tools import collect
-from dlc_ros.robots.ur5e import HOME_Q
 
 HEAD_RIDGE = 1e-3
 LEARNING_RATE = 3e-3
@@ -51,7 +52,7 @@ def load_config(path):
 
 
 def build_weights(output, samples=3000, box=0.3, seed=0, epochs=300, dataset_out=None,
-                  config=None, log=print):
+                  config=None, log=print, robot=robots.DEFAULT_ROBOT):
     """
     Collect, pre-train and write ``output``; return the summary dict.
 
@@ -61,17 +62,20 @@ def build_weights(output, samples=3000, box=0.3, seed=0, epochs=300, dataset_out
     Jacobian at home, in the box (held-out) and on the lemniscate.
     """
     config = config or ControllerConfig()
+    arm = robots.get(robot)
+    home = arm.home[arm.controlled_indices()]
     t0 = time.monotonic()
     log(f'pretrain: collecting {samples} samples within +-{box} rad of home from the '
-        'MuJoCo UR5e (500 Hz, finite differences of the measured pose) ...')
-    ds, info = collect.collect(samples, box, seed)
+        f'MuJoCo {arm.name} ({len(home)} joints, 500 Hz, finite differences of the '
+        'measured pose) ...')
+    ds, info = collect.collect(samples, box, seed, robot=arm)
     log(f'pretrain: {info["duration"]:.0f} s of motion, q in [{_fmt(info["q_min"])}] .. '
         f'[{_fmt(info["q_max"])}] rad, qdot RMS [{_fmt(info["qdot_rms"])}] rad/s '
         f'({time.monotonic() - t0:.1f} s)')
     if dataset_out:
         save_dataset(dataset_out, ds, info)
         log(f'pretrain: dataset written to {dataset_out}')
-    ctrl = DeepJacobianController(config)
+    ctrl = DeepJacobianController(config, len(home))
     every = max(1, epochs // 10)
 
     def progress(epoch, value):
@@ -82,7 +86,7 @@ def build_weights(output, samples=3000, box=0.3, seed=0, epochs=300, dataset_out
     res = pretrain(ctrl.network, ds, epochs=epochs, learning_rate=LEARNING_RATE,
                    batch_size=BATCH_SIZE, seed=seed, callback=progress, head_ridge=HEAD_RIDGE)
     rng = np.random.default_rng(seed + 1)
-    held_out = HOME_Q[:3] + rng.uniform(-box, box, (200, 3))
+    held_out = home + rng.uniform(-box, box, (200, len(home)))
     summary = {
         'dataset': info, 'epochs': epochs, 'learning_rate': LEARNING_RATE,
         'batch_size': BATCH_SIZE, 'head_ridge': HEAD_RIDGE,
@@ -90,10 +94,12 @@ def build_weights(output, samples=3000, box=0.3, seed=0, epochs=300, dataset_out
         'head_losses': list(res.head_losses),
         'weight_norms': dict(zip(ctrl.network.layer_names(),
                                  ctrl.network.weight_norms().tolist())),
-        'jacobian_error_home': float(collect.jacobian_errors(ctrl.jacobian, HOME_Q[:3])[0]),
-        'jacobian_error_box': float(np.mean(collect.jacobian_errors(ctrl.jacobian, held_out))),
+        'robot': arm.name,
+        'jacobian_error_home': float(collect.jacobian_errors(ctrl.jacobian, home, arm)[0]),
+        'jacobian_error_box': float(np.mean(collect.jacobian_errors(ctrl.jacobian, held_out,
+                                                                    arm))),
         'jacobian_error_lemniscate': float(np.mean(collect.jacobian_errors(
-            ctrl.jacobian, collect.lemniscate_configurations()))),
+            ctrl.jacobian, collect.lemniscate_configurations(robot=arm), arm))),
         'hidden_sizes': list(config.hidden_sizes), 'activation': config.activation,
     }
     folder = os.path.dirname(os.path.abspath(output))
@@ -127,9 +133,11 @@ def build_parser():
     """Return the command-line parser of ``pretrain``."""
     p = argparse.ArgumentParser(
         prog='pretrain',
-        description='Collect (q, qdot, xdot) near home from the MuJoCo UR5e and pre-train the '
+        description='Collect (q, qdot, xdot) near home from the MuJoCo arm and pre-train the '
                     'deep Jacobian network; writes a weights file for the controller '
                     'parameter weights_file.')
+    p.add_argument('--robot', choices=robots.ROBOTS, default=robots.DEFAULT_ROBOT,
+                   help='robot description (default ur5e)')
     p.add_argument('--output', '-o', required=True, help='weights file to write (.npz)')
     p.add_argument('--samples', type=int, default=3000, help='dataset size (default 3000)')
     p.add_argument('--box', type=float, default=0.3,
@@ -152,7 +160,8 @@ def main(argv=None):
     try:
         config = load_config(args.config) if args.config else None
         s = build_weights(args.output, args.samples, args.box, args.seed, args.epochs,
-                          args.dataset_out, config, log=lambda t: print(t, flush=True))
+                          args.dataset_out, config, log=lambda t: print(t, flush=True),
+                          robot=args.robot)
     except (OSError, ConfigError, ValueError) as exc:
         print(f'pretrain: error: {exc}', file=sys.stderr)
         return 1
