@@ -34,7 +34,7 @@ def test_plan_goes_home_initial_position_laps():
 def test_session_spec_carries_the_lap_timing(tmp_path):
     args = argparse.Namespace(out=str(tmp_path), period=8.0, laps=2, no_learning=True,
                               mode='lockstep', config=None, condition='ideal',
-                              kp_ramp_start='lemniscate')
+                              kp_ramp_start='lemniscate', robot='ur5e')
     assert experiment.build_parser().parse_args([]).kp_ramp_start == 'plan'
     plan = experiment.make_plan(8.0, 2)
     spec = experiment.session_spec(args, 'region', '/w.npz', plan, 2)
@@ -103,3 +103,15 @@ def test_summary_table_formats_rows():
     assert 'region' in text and '1.50' in text and '99.0' in text and '2.00 -> 1.00' in text
     assert 'lap 1: 4.00 / 9.00, 20.0 %' in text and 'lap 2: 1.50 / 3.00, 87.5 %' in text
     json.dumps(row)
+
+
+def test_session_spec_of_the_panda_gives_sim_and_controller_its_params_file(tmp_path):
+    args = argparse.Namespace(out=str(tmp_path), period=8.0, laps=1, no_learning=False,
+                              mode='lockstep', config=None, condition='ideal',
+                              kp_ramp_start='lemniscate', robot='panda')
+    spec = experiment.session_spec(args, 'tracking', '/w.npz', experiment.make_plan(8.0, 1),
+                                   2)
+    robot_file = experiment.robot_params_files('panda')[0]
+    assert robot_file.endswith('robot_panda.yaml')
+    assert robot_file in spec['controller_ros_args'] and robot_file in spec['sim_ros_args']
+    assert 'robot=panda' in spec['recorder_args']

@@ -5,6 +5,7 @@ Run the paper's experiment in simulation (executable ``experiment``).
 
     experiment [--variant region|tracking|both] [--laps N] [--period T] [--out DIR]
                (default DIR: a new runs/<UTC time>, runs/latest links to it)
+               [--robot ur5e|panda]
                [--mode lockstep|realtime] [--weights FILE] [--no-learning] [--config YAML]
                [--condition ideal|camera|tool|camera+tool]
                [--kp-ramp-start lemniscate|plan]
@@ -29,6 +30,13 @@ moves before the first lap.  The paper has no moves under the controller
 before its lap; here k_p = 0.01 lets the error grow to 40-70 mm on the way
 and the region error then trips the command guard (docs/gains.md), so the
 paper's reading is not the default.
+
+``--robot`` (default ``ur5e``, the paper's arm) picks the robot description
+(dlc_ros.robots): the simulator and the controller get
+config/robot_<name>.yaml (joint names, controlled joints) when the arm is not
+the default, pre-training runs near that arm's home, and the paper's initial
+position and lemniscate are moved by its ``experiment_offset`` into its
+workspace (the shape, size and timing are the paper's).
 """
 
 import argparse
@@ -36,6 +44,8 @@ import json
 import os
 import sys
 import time
+
+import numpy as np
 
 from dlc_ros.bench import conditions
 from dlc_ros.cli import parse
@@ -48,7 +58,7 @@ from dlc_ros.tools.children import ChildError
 from dlc_ros.tools.experiment_condition import condition_args
 from dlc_ros.tools.run_dirs import new_run_dir
 from dlc_ros.trajectory import compose, shapes
-from dlc_ros.robots import ur5e as kin
+from dlc_ros import robots
 
 START = 4.0  # s of simulated time before the trajectory starts (recorder discovery)
 TAIL = 0.5  # s recorded after the last point
@@ -64,11 +74,20 @@ def config_paths(variant):
     return experiment_config.params_files(variant)
 
 
-def make_plan(period, laps):
+def robot_params_files(robot):
+    """Return the params files of ``robot`` for sim and controller ([] for the default arm)."""
+    robots.get(robot)
+    return [] if robot == robots.DEFAULT_ROBOT else [config_file(f'robot_{robot}.yaml')]
+
+
+def make_plan(period, laps, robot=robots.DEFAULT_ROBOT):
     """Return the Plan: home -> initial position -> c + r1 -> ``laps`` laps of ``period`` s."""
+    arm = robots.get(robot)
+    offset = np.asarray(arm.experiment_offset, dtype=float)
     return compose.lemniscate_plan(
-        period, laps, RATE, initial_position=shapes.PAPER_INITIAL_POSITION,
-        approach_duration=MOVE, start_position=kin.tool0_position(kin.HOME_Q),
+        period, laps, RATE, centre=shapes.PAPER_CENTRE + offset,
+        initial_position=shapes.PAPER_INITIAL_POSITION + offset,
+        approach_duration=MOVE, start_position=arm.tool0_position(arm.home),
         start_duration=START_MOVE)
 
 
@@ -77,7 +96,9 @@ def ensure_weights(args, log):
     if args.weights:
         read_weights(args.weights)  # refuse a bad file before anything starts
         return os.path.abspath(args.weights)
-    path = os.path.abspath(os.path.join(args.out, 'pretrained.npz'))
+    name = 'pretrained.npz' if args.robot == robots.DEFAULT_ROBOT else \
+        f'pretrained_{args.robot}.npz'
+    path = os.path.abspath(os.path.join(args.out, name))
     if os.path.exists(path):
         try:
             read_weights(path)
@@ -87,7 +108,7 @@ def ensure_weights(args, log):
             log(f'experiment: {exc}; pre-training again')
     from dlc_ros.tools.pretrain_cli import build_weights, load_config, summary_lines
     config = load_config(args.config) if args.config else None
-    s = build_weights(path, config=config, log=log)
+    s = build_weights(path, config=config, log=log, robot=args.robot)
     for line in summary_lines(s):
         log(f'pretrain: {line}')
     with open(os.path.join(args.out, 'pretrain.json'), 'w', encoding='utf-8') as stream:
@@ -108,11 +129,13 @@ def session_spec(args, variant, weights, plan, num_modules):
     meta = dict(lap_start=f'{lap_start:.9f}', lap_period=f'{args.period:g}',
                 laps=str(args.laps), variant=variant, bound='0.001',
                 trajectory_start=f'{START:.9f}', learning=str(not args.no_learning).lower(),
-                mode=args.mode, weights=weights)
+                mode=args.mode, weights=weights, robot=args.robot)
     cond_meta, cond_ctrl, cond_sim, events = condition_args(args.condition, lap_start,
                                                             args.period)
     meta.update(cond_meta)
-    ctrl = [arg for path in config_paths(variant) for arg in ('--params-file', path)]
+    robot_files = robot_params_files(args.robot)
+    ctrl = [arg for path in config_paths(variant) + robot_files
+            for arg in ('--params-file', path)]
     if args.config:
         ctrl += ['--params-file', os.path.abspath(args.config)]
     ctrl += ['-p', 'use_sim_time:=true', '-p', f'weights_file:={weights}']
@@ -125,8 +148,9 @@ def session_spec(args, variant, weights, plan, num_modules):
         name=variant, run_dir=run_dir, log_dir=os.path.join(run_dir, 'logs'), mcap=mcap,
         plan=plan, start=START, end=START + plan.duration + TAIL, lap_start=lap_start,
         controller_ros_args=ctrl,
-        sim_ros_args=['--params-file', config_file('sim.yaml'),
-                      '-p', f'mode:={args.mode}', *cond_sim],
+        sim_ros_args=[arg for path in [config_file('sim.yaml')] + robot_files
+                      for arg in ('--params-file', path)] + ['-p', f'mode:={args.mode}',
+                                                             *cond_sim],
         sim_events=events,
         topics=contract_topics(num_modules),
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
@@ -176,6 +200,8 @@ def build_parser():
     p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='plan',
                    help='k_p ramp clock: plan (starts with the trajectory at home; default) or '
                         'lemniscate (starts with the first lap, the paper\'s t/T)')
+    p.add_argument('--robot', choices=robots.ROBOTS, default=robots.DEFAULT_ROBOT,
+                   help='robot description (default ur5e, the paper\'s arm)')
     return p
 
 
@@ -198,7 +224,7 @@ def main(argv=None):
     try:
         weights = ensure_weights(args, log)
         num_modules = len(read_weights(weights)[0]['hidden_sizes']) - 1
-        plan = make_plan(args.period, args.laps)
+        plan = make_plan(args.period, args.laps, args.robot)
         with ros_domain():
             for variant in variants:
                 rows.append(run_variant(args, variant, weights, plan, num_modules, log))
