@@ -10,8 +10,8 @@ sim:
     # home, x ~ [0.2672, -0.5157, 0.5309] m); set one value per joint to override.
     lockstep_timeout: 0.5           # s wall: advance without a command after this long
     lockstep_wait_for_first_command: true
-    command_timeout_enabled: false  # false: hold the last command (forward_velocity_controller)
-    command_timeout: 0.1            # s sim time, only when enabled
+    command_timeout_enabled: true   # zero the velocity when commands stop (UR driver); false: hold
+    command_timeout: 0.1            # s sim time without a valid command, then zero velocity
     pose_noise_std: 0.0             # m, Gaussian noise on the published tool0 position
     pose_delay_steps: 0             # fault injection: pose this many periods old, stamped fresh
     pose_rate: 0.0                  # Hz pose sensor rate (0: one pose per period)

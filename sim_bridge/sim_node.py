@@ -31,9 +31,13 @@ Modes:
 Commands follow forward_velocity_controller: a message with the wrong
 length or a non-finite value is dropped whole (throttled WARN log and
 /diagnostics) and the last valid command is held; values beyond the joint
-speed limits (UR5e: pi rad/s) are clamped by the core.  Service ``~/reset``
-(std_srvs/Trigger) puts the arm back at ``initial_positions`` at rest,
-keeping the clock running.
+speed limits (UR5e: pi rad/s) are clamped by the core, counted
+(``clamped_commands``) and reported as a WARN on /diagnostics naming the
+largest request and its joint.  With ``command_timeout_enabled`` (the
+default, as the UR driver does) the velocity is zeroed when no valid command
+arrived for ``command_timeout`` s of simulated time (WARN while it lasts).
+Service ``~/reset`` (std_srvs/Trigger) puts the arm back at
+``initial_positions`` at rest, keeping the clock running.
 """
 
 import argparse
@@ -99,9 +103,10 @@ class SimNode(Node):
         self._msg_pose, self._msg_clock = sm.new_pose(), sm.new_clock()
         self._msg_jac = sm.new_jacobian(3, self.sim.num_joints)
         self._counts = dict(commands=0, dropped=0, lockstep_timeouts=0, overruns=0,
-                            pose_dropped=0, command_timeouts=0)
+                            pose_dropped=0, command_timeouts=0, clamped_commands=0)
         self._window = dict(self._counts)
         self._last_drop_reason = ''
+        self._last_clamp = ''
         self._got_command = False
         self._last_command_step = 0
         self._timed_out = False
@@ -167,13 +172,26 @@ class SimNode(Node):
                                       'holding the last valid command',
                                       throttle_duration_sec=1.0)
         else:
-            self.sim.set_velocity_command(cmd)
+            applied = self.sim.set_velocity_command(cmd)
+            if not np.array_equal(applied, cmd):
+                self._note_clamp(cmd)
             self._counts['commands'] += 1
             self._got_command = True
             self._last_command_step = self.sim.step_count
             self._timed_out = False
         if self.lockstep:
             self._advance()
+
+    def _note_clamp(self, cmd):
+        """Count a command beyond the joint speed limit and remember the worst joint."""
+        self._counts['clamped_commands'] += 1
+        limits = np.asarray(self.sim.robot.velocity_limits, dtype=float)
+        i = int(np.argmax(np.abs(np.asarray(cmd, dtype=float)) / limits))
+        limit = limits[i]
+        self._last_clamp = (f'{cmd[i]:.3g} rad/s on {self.sim.joint_names[i]}, limit '
+                            f'{limit:.4g} rad/s')
+        self.get_logger().warning(f'command clamped to the joint speed limit: '
+                                  f'{self._last_clamp}', throttle_duration_sec=1.0)
 
     def _on_lockstep_watchdog(self):
         idle = time.monotonic() - self._last_publish_wall
@@ -255,7 +273,8 @@ class SimNode(Node):
         self._diag_wall = (now, steps)
         new = {k: v - self._window[k] for k, v in self._counts.items()}
         self._window = dict(self._counts)
-        code, message = status_of(new, self._last_drop_reason, self._timed_out)
+        code, message = status_of(new, self._last_drop_reason, self._timed_out,
+                                  self._last_clamp)
         values = {'mode': self.p['mode'], unit_key('sim_time', 's'): f'{self.sim.time:.6f}',
                   'real_time_factor': f'{rtf:.3f}', **self._counts,
                   unit_key('command', 'rad/s'): np.array2string(self.sim.command, precision=4)}
@@ -264,11 +283,14 @@ class SimNode(Node):
             values, f'mujoco_{self.p["robot"]}'))
 
 
-def status_of(new, drop_reason, timed_out):
+def status_of(new, drop_reason, timed_out, clamp=''):
     """Return (contract Status code, message) for the counts ``new`` of the last window."""
     reasons = []
     if new['dropped']:
         reasons.append(f'{new["dropped"]} invalid command(s) dropped ({drop_reason})')
+    if new.get('clamped_commands'):
+        reasons.append(f'{new["clamped_commands"]} command(s) clamped to the joint speed '
+                       f'limit (last: {clamp})')
     if new['lockstep_timeouts']:
         reasons.append(f'{new["lockstep_timeouts"]} lockstep command timeout(s)')
     if timed_out:

@@ -48,10 +48,11 @@ SIM_PARAMS = (
              'lockstep: before the first command, re-publish the initial state on '
              'timeout instead of advancing (so start-up order does not matter)',
              None, None, False, None),
-    SimParam('command_timeout_enabled', False,
+    SimParam('command_timeout_enabled', True,
              'zero the velocity command when no valid command arrived for '
-             'command_timeout (off: hold the last command forever, as '
-             'forward_velocity_controller does)',
+             'command_timeout, as the UR driver stops the arm when commands stop '
+             '(off: hold the last command forever, as a bare forward_velocity_controller '
+             'does)',
              None, None, False, None),
     SimParam('command_timeout', 0.1,
              'see command_timeout_enabled (s, simulated time)', 0.001, 60.0, False, None),

@@ -48,6 +48,26 @@ def test_simulator_killed_and_restarted(make_loop):
     loop.assert_commands_safe()
 
 
+def test_controller_gone_while_moving_stops_the_arm(make_loop):
+    """The simulator's default command timeout stops the arm when commands stop (R4)."""
+    loop = make_loop(sim=dict(lockstep_timeout=0.01))
+    assert loop.sim.p['command_timeout_enabled']
+    loop.send_move(offset=(0.0, 0.0, -0.05), duration=2.0)
+    loop.tracking()
+    wait_for(lambda: np.abs(loop.states.last().velocity).max() > 0.02, 30.0,
+             'the arm moving')
+    loop.remove(loop.ctrl)  # the controller is gone, its last command non-zero
+    wait_for(lambda: loop.sim._timed_out, 30.0, 'simulator command timeout')
+    np.testing.assert_array_equal(loop.sim.sim.command, np.zeros(6))
+    loop.run_for(0.3)
+    q0 = np.array(loop.states.last().position)
+    assert np.abs(loop.states.last().velocity).max() < 1e-3
+    loop.run_for(0.5)
+    # the arm stays where it stopped (no drift from a held velocity)
+    assert np.abs(np.array(loop.states.last().position) - q0).max() < 1e-4
+    loop.wait_diag('sim', 'WARN', 'command timeout')
+
+
 def _jacobian(path, q):
     ctrl = DeepJacobianController(ControllerConfig(), 3, 3)
     ctrl.load(path)
@@ -57,7 +77,8 @@ def _jacobian(path, q):
 @pytest.mark.slow
 def test_controller_killed_and_restarted_from_autosave(make_loop, tmp_path, home_weights):
     auto = str(tmp_path / 'auto.npz')
-    loop = make_loop(controller_process=True, sim=dict(command_timeout_enabled=True),
+    # the simulator's command timeout is on by default (UR driver behaviour)
+    loop = make_loop(controller_process=True,
                      controller=dict(autosave_path=auto, autosave_period=1.0))
     loop.send_move(duration=3.0)
     q = HOME_Q[:3] + 0.05

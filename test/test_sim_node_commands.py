@@ -43,13 +43,13 @@ def test_bad_commands_dropped_and_reported(ros, capfd):
     assert logged and all(ln.startswith('[WARN]') for ln in logged), logged
 
 
-def test_optional_command_timeout_zeroes_velocity(ros):
-    """With command_timeout_enabled, silence for command_timeout zeroes the command."""
+def test_command_timeout_is_on_by_default_and_zeroes_velocity(ros):
+    """Silence for command_timeout zeroes the command (default on, as the UR driver)."""
     driver = LockstepDriver(ros)
     diags = Collector()
     driver.probe.create_subscription(DiagnosticArray, '/diagnostics', diags, 10)
-    node = lockstep_node(ros, command_timeout_enabled=True, command_timeout=0.02,
-                         lockstep_timeout=0.005)
+    node = lockstep_node(ros, command_timeout=0.02, lockstep_timeout=0.005)
+    assert node.p['command_timeout_enabled'] is True
     driver.run([GOOD] * 5)
     np.testing.assert_allclose(node.sim.command, GOOD)
     # No more commands: lockstep timeouts advance time until the command timeout.
@@ -57,3 +57,41 @@ def test_optional_command_timeout_zeroes_velocity(ros):
     assert node.sim.step_count >= 5 + 10
     wait_for(lambda: any('command timeout' in m.status[0].message for m in diags.all()),
              10.0, 'diagnostics reporting the command timeout')
+
+
+def test_command_timeout_can_be_switched_off(ros):
+    """command_timeout_enabled false: the last command is held through silence."""
+    driver = LockstepDriver(ros)
+    node = lockstep_node(ros, command_timeout_enabled=False, command_timeout=0.02,
+                         lockstep_timeout=0.005)
+    driver.run([GOOD] * 5)
+    wait_for(lambda: node.sim.step_count >= 5 + 20, 10.0, 'lockstep timeouts advancing')
+    np.testing.assert_allclose(node.sim.command, GOOD)
+
+
+def test_clamped_commands_are_reported(ros):
+    """A command beyond pi rad/s is clamped, counted and named on /diagnostics (WARN)."""
+    driver = LockstepDriver(ros)
+    diags = Collector()
+    driver.probe.create_subscription(DiagnosticArray, '/diagnostics', diags, 10)
+    node = lockstep_node(ros)
+    fast = [0.0, 0.0, 6.4, 0.0, 0.0, 0.0]
+    driver.run([GOOD, fast, fast])
+    np.testing.assert_allclose(node.sim.command, [0.0, 0.0, np.pi, 0.0, 0.0, 0.0])
+    assert node._counts['clamped_commands'] == 2
+
+    def warned():
+        for msg in diags.all():
+            st = msg.status[0]
+            if st.level == DiagnosticStatus.WARN and 'clamped' in st.message:
+                return st
+        return None
+
+    status = wait_for(warned, 10.0, 'WARN diagnostics about clamped commands')
+    assert '6.4 rad/s on elbow_joint' in status.message, status.message
+    values = {kv.key: kv.value for kv in status.values}
+    assert int(values['clamped_commands']) == 2
+    # a command within the limit is not counted
+    driver.send(GOOD)
+    driver.state_at(4)
+    assert node._counts['clamped_commands'] == 2
