@@ -64,3 +64,4 @@ dlc_controller:
     publish_diagnostics_rate: 2.0
     watchdog_rate: 20.0
     hardware_id: ur5e
+    trajectory_durability: volatile   # or transient_local (latched plans)

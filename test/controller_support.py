@@ -12,7 +12,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped
-from harness import Collector, wait_for
+from harness import Collector, MatchedPublisher, wait_for
 import numpy as np
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -45,8 +45,8 @@ class FakeRobot:
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         self.js_pub = node.create_publisher(JointState, '/joint_states', qos)
         self.pose_pub = node.create_publisher(PoseStamped, '/tcp_pose_broadcaster/pose', qos)
-        self.traj_pub = node.create_publisher(MultiDOFJointTrajectory,
-                                              '/dlc_controller/trajectory', TRAJECTORY_PUB_QOS)
+        self.traj_pub = MatchedPublisher(node.create_publisher(
+            MultiDOFJointTrajectory, '/dlc_controller/trajectory', TRAJECTORY_PUB_QOS))
         self.commands, self.diag, self.desired = Collector(), Collector(), Collector()
         self.cmd_sub = node.create_subscription(
             Float64MultiArray, '/forward_velocity_controller/commands', self.commands, qos)

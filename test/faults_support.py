@@ -19,7 +19,7 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
-from harness import Collector, NodeProcess, wait_for
+from harness import Collector, MatchedPublisher, NodeProcess, wait_for
 import numpy as np
 import pytest
 from rclpy.node import Node
@@ -137,8 +137,9 @@ class Loop:
         probe.create_subscription(JointState, '/joint_states', self.states, RELIABLE)
         probe.create_subscription(Vector3Stamped, '/dlc_controller/tracking_error',
                                   self.errors, RELIABLE)
-        self.traj_pub = probe.create_publisher(MultiDOFJointTrajectory,
-                                               '/dlc_controller/trajectory', TRAJECTORY_PUB_QOS)
+        self.traj_pub = MatchedPublisher(probe.create_publisher(
+            MultiDOFJointTrajectory, '/dlc_controller/trajectory', TRAJECTORY_PUB_QOS),
+            timeout=60.0)
         self.cmd_pub = probe.create_publisher(Float64MultiArray, COMMANDS, RELIABLE)
         self.js_pub = probe.create_publisher(
             JointState, FAULTY_JS if relay else '/joint_states', RELIABLE)

@@ -80,6 +80,28 @@ class RosHarness:
         self.executor.shutdown(timeout_sec=1.0)
 
 
+class MatchedPublisher:
+    """
+    A publisher whose ``publish`` first waits until a subscription matched it.
+
+    The controller's trajectory subscription is volatile (docs/interface.md):
+    what is published before the match is never delivered.
+    """
+
+    def __init__(self, publisher, timeout=10.0):
+        self.publisher = publisher
+        self.timeout = timeout
+
+    def publish(self, msg):
+        """Wait for a matched subscription, then publish ``msg``."""
+        wait_for(lambda: self.publisher.get_subscription_count() > 0, self.timeout,
+                 f'a subscription on {self.publisher.topic_name}')
+        self.publisher.publish(msg)
+
+    def __getattr__(self, name):
+        return getattr(self.publisher, name)
+
+
 class Collector:
     """Subscription callback that keeps every message with its arrival time."""
 

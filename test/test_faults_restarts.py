@@ -48,15 +48,14 @@ def test_simulator_killed_and_restarted(make_loop):
     loop.assert_commands_safe()
 
 
-def test_controller_gone_while_moving_stops_the_arm(make_loop):
+def test_controller_killed_while_moving_stops_the_arm(make_loop):
     """The simulator's default command timeout stops the arm when commands stop (R4)."""
-    loop = make_loop(sim=dict(lockstep_timeout=0.01))
+    loop = make_loop(controller_process=True, sim=dict(lockstep_timeout=0.01))
     assert loop.sim.p['command_timeout_enabled']
     loop.send_move(offset=(0.0, 0.0, -0.05), duration=2.0)
-    loop.tracking()
-    wait_for(lambda: np.abs(loop.states.last().velocity).max() > 0.02, 30.0,
-             'the arm moving')
-    loop.remove(loop.ctrl)  # the controller is gone, its last command non-zero
+    wait_for(lambda: loop.states.last() is not None
+             and np.abs(loop.states.last().velocity).max() > 0.02, 60.0, 'the arm moving')
+    loop.ctrl_proc.kill()  # SIGKILL: no zero command at exit, the last one is non-zero
     wait_for(lambda: loop.sim._timed_out, 30.0, 'simulator command timeout')
     np.testing.assert_array_equal(loop.sim.sim.command, np.zeros(6))
     loop.run_for(0.3)

@@ -1,4 +1,6 @@
-"""Trajectory node over real topics: message contents, latching, ~/start, kinds."""
+"""Trajectory node over real topics: message contents, matching, latching, ~/start, kinds."""
+
+import time
 
 from harness import Collector, wait_for
 import numpy as np
@@ -9,7 +11,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dlc_ros.nodes.trajectory_node import build_plan, SPECS, TrajectoryNode
 from dlc_ros.ros import conversions as cv
-from dlc_ros.ros.qos import TRAJECTORY_SUB_QOS
+from dlc_ros.ros.qos import TRAJECTORY_SUB_QOS, trajectory_sub_qos
 from dlc_ros.trajectory import shapes
 from dlc_ros.trajectory.validation import validate_trajectory
 
@@ -19,18 +21,21 @@ def _node(ros, **params):
         Parameter(k, value=v) for k, v in params.items()]))
 
 
-def _listen(ros, name='traj_listener'):
+def _listen(ros, name='traj_listener', qos=TRAJECTORY_SUB_QOS):
     got = Collector()
     ros.node(name).create_subscription(MultiDOFJointTrajectory, '/dlc_controller/trajectory',
-                                       got, TRAJECTORY_SUB_QOS)
+                                       got, qos)
     return got
 
 
 @pytest.mark.ros
-def test_lemniscate_message_is_latched_and_valid(ros):
+def test_lemniscate_message_waits_for_a_volatile_subscriber_and_is_valid(ros):
     node = _node(ros, laps=2, period=10.0, rate=50.0)
-    got = _listen(ros)  # subscribes after the publish: transient local delivers it
-    msg = wait_for(got.last, 10.0, 'latched trajectory')
+    time.sleep(0.3)
+    assert node.published == 0  # nobody subscribed yet: a volatile subscriber would miss it
+    got = _listen(ros)  # the controller's default QoS (RELIABLE + VOLATILE)
+    msg = wait_for(got.last, 10.0, 'trajectory published after the match')
+    assert node.published == 1
     arr = cv.trajectory_arrays(msg)
     assert validate_trajectory(**arr.validation_args()) == (True, '')
     assert msg.header.frame_id == 'base' and list(msg.joint_names) == ['tool0']
@@ -42,6 +47,19 @@ def test_lemniscate_message_is_latched_and_valid(ros):
     np.testing.assert_allclose(arr.positions[-1], shapes.lemniscate_start(), atol=1e-12)
     assert arr.times[-1] == pytest.approx(25.0)
     assert arr.velocities is not None and np.all(np.isfinite(arr.velocities))
+
+
+@pytest.mark.ros
+def test_latched_for_a_transient_local_subscriber(ros):
+    node = _node(ros, rate=20.0)
+    first = _listen(ros, 'first_listener')
+    wait_for(first.last, 10.0, 'first delivery')
+    assert node.published == 1
+    # a transient-local subscriber (trajectory_durability option) started later gets it too
+    late = _listen(ros, 'late_listener', trajectory_sub_qos('transient_local'))
+    msg = wait_for(late.last, 10.0, 'latched trajectory')
+    assert len(cv.trajectory_arrays(msg).times) == len(cv.trajectory_arrays(first.last()).times)
+    assert node.published == 1
 
 
 @pytest.mark.ros

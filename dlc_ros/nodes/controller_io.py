@@ -21,7 +21,8 @@ from dlc_ros.contract import (COMMANDS, DESIRED, DIAGNOSTICS, estimated_error, J
                               Status, TRACKING_ERROR, TRAJECTORY)
 from dlc_ros.nodes.controller_markers import ControllerMarkers
 from dlc_ros.ros import conversions as cv
-from dlc_ros.ros.qos import COMMAND_QOS, SENSOR_QOS, TRAJECTORY_SUB_QOS
+from dlc_ros.ros.qos import (COMMAND_QOS, incompatible_qos_callbacks, SENSOR_QOS,
+                             trajectory_sub_qos)
 
 FRAME = 'base'
 
@@ -58,18 +59,30 @@ class ControllerIO:
                                                    COMMAND_QOS)
         self.markers = ControllerMarkers(node)
         self.diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS, COMMAND_QOS)
-        node.create_subscription(JointState, JOINT_STATES, self._guard(node.on_joint_state),
-                                 SENSOR_QOS)
-        node.create_subscription(PoseStamped, POSE, self._guard(node.on_pose), SENSOR_QOS)
-        node.create_subscription(MultiDOFJointTrajectory, TRAJECTORY,
-                                 self._guard(node.on_trajectory), TRAJECTORY_SUB_QOS)
+        self._subscribe(JointState, JOINT_STATES, node.on_joint_state, SENSOR_QOS)
+        self._subscribe(PoseStamped, POSE, node.on_pose, SENSOR_QOS)
+        self.trajectory_qos = trajectory_sub_qos(node.p['trajectory_durability'])
+        self._subscribe(MultiDOFJointTrajectory, TRAJECTORY, node.on_trajectory,
+                        self.trajectory_qos)
         if sim_jacobian:
-            node.create_subscription(Float64MultiArray, SIM_JACOBIAN,
-                                     self._guard(node.on_sim_jacobian), SENSOR_QOS)
+            self._subscribe(Float64MultiArray, SIM_JACOBIAN, node.on_sim_jacobian, SENSOR_QOS)
         node.create_service(Trigger, '~/save_weights', self._trigger(node.save_weights))
         node.create_service(Trigger, '~/load_weights', self._trigger(node.load_weights))
         node.create_service(Trigger, '~/reset_learning', self._trigger(node.reset_learning))
         node.create_service(SetBool, '~/pause', self._on_pause)
+
+    def _subscribe(self, msg_type, topic, fn, qos):
+        """Subscribe ``topic`` (remappable) with a guarded callback and QoS event handling."""
+        node = self.node
+
+        def report(policy, text, count):
+            node.board.event('WARN', text, 'incompatible_qos')
+            if count > 1:
+                node.board.count('incompatible_qos', count - 1)
+            node.board.put('last_incompatible_qos', f'{topic}: {policy}')
+        node.create_subscription(
+            msg_type, topic, self._guard(fn), qos,
+            event_callbacks=incompatible_qos_callbacks(node, topic, qos, report))
 
     def _guard(self, fn):
         """Wrap a callback: an unexpected exception zeroes the command instead of the node."""

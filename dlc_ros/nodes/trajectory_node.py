@@ -18,8 +18,12 @@ for ``kind``:
   ``circle_radius``, plane normal ``circle_normal``), approached from
   ``start_position`` if ``use_start_position``.
 
-The message is latched (RELIABLE + TRANSIENT_LOCAL, see ``dlc_ros.ros.qos``) and
-published once at start (``publish_on_start``) and on every call of
+The publisher offers RELIABLE + TRANSIENT_LOCAL depth 1 (see ``dlc_ros.ros.qos``),
+which matches the controller's default RELIABLE + VOLATILE subscription as
+well as its ``trajectory_durability: transient_local`` option.  A volatile
+subscription gets only what is published after it matched, so with
+``publish_on_start`` the message is published once ``min_subscribers``
+subscriptions have matched; it is published again on every call of
 ``~/start`` (std_srvs/Trigger), which rebuilds it from the current parameters.
 """
 
@@ -52,7 +56,11 @@ def _vec(name, default, text):
 SPECS = (
     P('kind', 'string', 'lemniscate', 'trajectory to publish', choices=KINDS),
     P('rate', 'double', 100.0, 'sampling rate of the published points, Hz', 0.1, 1000.0),
-    P('publish_on_start', 'bool', True, 'publish once when the node starts'),
+    P('publish_on_start', 'bool', True,
+      'publish once after the start, as soon as min_subscribers subscriptions matched'),
+    P('min_subscribers', 'integer', 1,
+      'publish_on_start waits until this many subscriptions (the controller, a recorder) '
+      'matched the topic: a volatile subscription misses what was published before', 1, 100),
     P('period', 'double', shapes.PAPER_PERIOD, 'lap period T (lemniscate, circle), s',
       0.1, 3600.0),
     P('laps', 'integer', 1, 'number of laps (lemniscate, circle)', 1, 1000),
@@ -126,10 +134,17 @@ class TrajectoryNode(Node):
         self.create_service(Trigger, '~/start', self._on_start)
         self.published = 0
         self.last_shape_start = None
+        self._start_timer = None
         if self.get_parameter('publish_on_start').value:
-            ok, text = self.publish_trajectory()
-            if not ok:
-                self.get_logger().error(text)
+            self._start_timer = self.create_timer(0.05, self._publish_when_matched)
+
+    def _publish_when_matched(self):
+        if self._pub.get_subscription_count() < self.get_parameter('min_subscribers').value:
+            return
+        self.destroy_timer(self._start_timer)
+        ok, text = self.publish_trajectory()
+        if not ok:
+            self.get_logger().error(text)
 
     def _params(self):
         return {s.name: parameters.plain_value(self.get_parameter(s.name).value) for s in SPECS}

@@ -12,6 +12,7 @@ from dlc_ros import robots
 from dlc_ros.core import registry
 from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
 from dlc_ros.ros.parameters import check_choices, NodeParam as P
+from dlc_ros.ros.qos import DURABILITIES
 
 #: The default arm's joints and the joints its paper experiment controls.
 UR_JOINTS = robots.get('ur5e').joint_names
@@ -76,6 +77,11 @@ NODE_SPECS = (
       read_only=True),
     P('hardware_id', 'string', 'ur5e', 'hardware_id of the /diagnostics entry',
       read_only=True),
+    P('trajectory_durability', 'string', 'volatile',
+      'durability of the /dlc_controller/trajectory subscription (RELIABLE, depth 10): '
+      'volatile (ros2_controllers convention, every publisher matches) or transient_local '
+      '(also receives the last message of a latched publisher started earlier; a volatile '
+      'publisher then does not match)', read_only=True, choices=DURABILITIES),
 )
 
 ALL_SPECS = tuple(PARAMETER_SPECS) + NODE_SPECS
@@ -92,7 +98,7 @@ def check_node_values(values):
     kind = values['controller_type']
     if kind not in registry.names():   # the live registry: a controller registered later
         return f'controller_type={kind!r} is not one of {list(registry.names())}'
-    reason = check_choices(NODE_SPECS, {'robot': values['robot']})
+    reason = check_choices(NODE_SPECS, {k: values[k] for k in ('robot', 'trajectory_durability')})
     if reason:
         return reason
     joints, controlled = list(values['joint_names']), list(values['controlled_joints'])

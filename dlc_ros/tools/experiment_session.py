@@ -2,7 +2,8 @@
 One experiment run over ROS 2: sim, controller and recorder as child processes.
 
 The experiment's own node (``dlc_experiment``) publishes the desired
-trajectory (latched, DESIGN.md 2.1) with an explicit ``header.stamp`` = the
+trajectory once the controller and the recorder subscribed it (the
+controller's subscription is volatile, docs/interface.md) with an explicit ``header.stamp`` = the
 start time S0 in simulated time, so the lap timing written into the
 recording's ``dlc_ros`` metadata (lap_start = S0 + Plan.shape_start) is exact
 before anything moves, and follows progress from the ``/diagnostics`` of the
@@ -139,7 +140,6 @@ def run_session(spec, log=print):
     t_wall = time.monotonic()
     monitor.schedule(spec.get('sim_events', ()))
     try:
-        monitor.publish_plan(spec['plan'], spec['start'])
         topics = [t for t in spec['topics'] if t != TRAJECTORY]
         monitor.announce(topics)
         up = spec['startup_timeout']
@@ -152,6 +152,8 @@ def run_session(spec, log=print):
                        spec['controller_ros_args'])
         wait_until(lambda: monitor.pub.get_subscription_count() >= 2, up,
                    'the controller and the recorder to subscribe the trajectory', children)
+        # after the match: the controller's subscription is volatile (docs/interface.md)
+        monitor.publish_plan(spec['plan'], spec['start'])
         children.start('sim', 'sim_bridge.sim_node', (), spec['sim_ros_args'])
         wait_until(lambda: all(monitor.has_real_publisher(t) for t in topics), up,
                    'the simulator and the controller to publish every topic', children)
