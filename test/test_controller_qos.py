@@ -16,7 +16,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
-from sim_bridge.ur5e_kinematics import tool0_position
+from dlc_ros.robots.ur5e import tool0_position
 
 pytestmark = pytest.mark.ros
 TOPIC = '/dlc_controller/trajectory'
