@@ -154,6 +154,7 @@ class Status(enum.Enum):
     IDLE = (3, 'OK', 'idle: no trajectory received, holding position')
     PAUSED = (4, 'OK', 'paused')
     WAITING_FOR_POSE = (5, 'OK', 'waiting for the next pose')
+    HOLDING_AFTER_RESET = (6, 'OK', 'holding the measured position after ~/reset')
     # controller: the step ran with a warning (damping, scaling, clamped dt ...)
     STEP_WARNING = (10, 'WARN', 'step warning')
     # controller: inputs missing or unusable -> zero velocity
@@ -165,6 +166,10 @@ class Status(enum.Enum):
     INPUT_TIMEOUT = (25, 'WARN', 'no input within its timeout (watchdog)')
     NO_SIM_JACOBIAN = (26, 'WARN', 'known_jacobian: no /sim/jacobian received yet')
     REJECTED_TRAJECTORY = (27, 'WARN', 'trajectory rejected')
+    TRAJECTORY_DROPPED = (28, 'WARN', 'holding the measured position: trajectory dropped '
+                                      '(clock jump, robot reset or moved, watchdog)')
+    INPUT_DISCONTINUITY = (29, 'WARN', 'joint-state clock jumped backwards or a joint jumped')
+    INCOMPATIBLE_QOS = (30, 'WARN', 'a publisher offers incompatible QoS')
     # controller: errors -> zero velocity
     REJECTED_JOINT_STATE = (40, 'ERROR', 'joint state rejected')
     REJECTED_POSE = (41, 'ERROR', 'pose rejected')

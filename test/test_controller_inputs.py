@@ -123,12 +123,15 @@ def test_bad_dt_gives_zero_and_warn(rig):
     time.sleep(0.01)  # the gap the re-sending simulator leaves (stimulus, not a wait)
     np.testing.assert_array_equal(robot.send(stamp=robot.t), last)
     assert node.board.counter('reanswered_states') == 1
-    _assert_zero(robot.send(stamp=robot.t - 0.01))  # backwards
-    assert node.board.counter('rejected_dt') == 2
     _assert_zero(robot.send(dt=1.0))  # gap > dt_max
     assert 'dt_max' in node.board.status[1]
     robot.wait_diag(lambda st: st.level == WARN and 'dt' in st.message)
     assert np.any(robot.send() != 0.0)
+    # a clock that jumps backwards drops the trajectory (docs/faults.md C1): zeros, hold
+    _assert_zero(robot.send(stamp=robot.t - 0.01))
+    assert node.board.counter('dropped_trajectories') == 1 and not node.tracker.active
+    _assert_zero(robot.send())  # and it never resumes by itself
+    assert 'trajectory dropped' in node.board.status[1]
 
 
 def test_pose_synchronisation_and_stale_pose(rig):

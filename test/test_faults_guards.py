@@ -79,10 +79,13 @@ def test_out_of_range_gains_refused_while_running(make_loop):
     ctrl = loop.ctrl
     before = ctrl.core.config
     for name, value in (('eta', -1.0), ('kp_final', 1e9), ('region_bound', 0.0),
-                        ('max_joint_velocity', float('nan')), ('sat_width', 5.0)):
+                        ('max_joint_velocity', float('nan')), ('sat_width', 5.0),
+                        ('max_joint_velocity', 6.4)):
         res = ctrl.set_parameters([Parameter(name, value=value)])[0]
         assert not res.successful and res.reason, name
         print(f'{name} = {value}: {res.reason}')
+    # beyond the arm: the UR5e's pi rad/s from the robot description (issue 13)
+    assert 'joint speed limit 3.142 rad/s' in res.reason, res.reason
     assert ctrl.core.config == before
     steps = ctrl.board.counter('steps')
     wait_for(lambda: ctrl.board.counter('steps') > steps + 10, 30.0, 'still stepping')

@@ -1,8 +1,10 @@
 """
 Nodes killed mid-run (docs/faults.md, rows R1-R3).
 
-The simulator killed and restarted (controller watchdog: zeros + WARN, then
-resumes on the new states); the controller killed and restarted from its
+The simulator killed and restarted (controller watchdog: zeros + WARN, the
+trajectory dropped; nothing moves on the new clock until a new trajectory);
+the controller killed while the arm moves (the simulator's command timeout
+stops it); the controller killed and restarted from its
 autosaved weights (same J_hat); the recorder killed with SIGKILL (the file
 reads up to the last flushed chunk).
 """
@@ -21,29 +23,46 @@ from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.recording.reader import read_recording
 from dlc_ros.robots.ur5e import HOME_Q
+from dlc_ros.ros import conversions as cv
 
 pytestmark = pytest.mark.ros
 pytest_plugins = ('faults_support',)  # fixtures make_loop, home_weights
 
 
 def test_simulator_killed_and_restarted(make_loop):
+    """R1: an old trajectory (and one stamped to start later) never plays on the new clock."""
     loop = make_loop(sim_process=True, controller=dict(joint_state_timeout=0.3,
                                                        pose_timeout=0.3))
     loop.send_move(duration=2.0)
     loop.tracking(timeout=60.0)
     loop.run_for(0.5)
     board = loop.ctrl.board
+    # the issue's case: a trajectory waiting for a later start when the simulator dies
+    t_kill = loop.sim_time()
+    later = cv.sec_to_time(t_kill + 1.5)
+    loop.send_move(offset=(0.0, 0.0, -0.05), duration=0.5, stamp=later)
+    wait_for(lambda: board.counter('accepted_trajectories') == 2, 30.0, 'the stamped move')
     loop.sim_proc.kill()
     n = len(loop.diag)
     loop.wait_diag('dlc_controller', 'WARN', 'watchdog', after=n)
     np.testing.assert_array_equal(loop.last_command(), np.zeros(6))
     assert board.counter('watchdog_zeros') >= 1
-    t_kill = stamp_sec(loop.errors.last())
+    wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
+    n_cmd, n_states = len(loop.commands), len(loop.states)
+    loop.start_sim(process=True)  # its clock starts again at zero, the arm at home
+    wait_for(lambda: len(loop.states) > n_states + 5, 60.0, 'the restarted simulator')
+    loop.wait_status('dlc_controller', 'WARN', 'trajectory dropped')
+    # on the new clock, past the old stamped start: nothing moves
+    wait_for(lambda: loop.sim_time() > t_kill + 2.5, 120.0, 'the old start time')
+    cmds = np.array([m.data for m in loop.commands.all()[n_cmd:]])
+    assert len(cmds) > 10 and not np.any(cmds), 'the old trajectory moved the arm'
+    np.testing.assert_allclose(loop.states.last().position, HOME_Q, atol=1e-3)
+    assert not loop.ctrl.tracker.active
+    # a new trajectory (start now) runs on the new clock
     n = len(loop.errors)
-    loop.start_sim(process=True)  # its clock starts again at zero
-    # it steps on the new clock at once (before that clock catches up with the old one)
-    wait_for(lambda: sum(stamp_sec(m) < t_kill for m in loop.errors.all()[n:]) > 10,
-             60.0, 'steps on the restarted simulator')
+    loop.send_move(duration=1.0)
+    wait_for(lambda: sum(stamp_sec(m) < t_kill + 5.0 for m in loop.errors.all()[n:]) > 10,
+             60.0, 'steps of a new trajectory on the restarted simulator')
     assert board.status[0] != 'ERROR'
     loop.assert_commands_safe()
 

@@ -70,13 +70,14 @@ class ControllerIO:
         node.create_service(Trigger, '~/load_weights', self._trigger(node.load_weights))
         node.create_service(Trigger, '~/reset_learning', self._trigger(node.reset_learning))
         node.create_service(SetBool, '~/pause', self._on_pause)
+        node.create_service(Trigger, '~/reset', self._trigger(node.reset_hold))
 
     def _subscribe(self, msg_type, topic, fn, qos):
         """Subscribe ``topic`` (remappable) with a guarded callback and QoS event handling."""
         node = self.node
 
         def report(policy, text, count):
-            node.board.event('WARN', text, 'incompatible_qos')
+            node.board.event(Status.INCOMPATIBLE_QOS, text, 'incompatible_qos')
             if count > 1:
                 node.board.count('incompatible_qos', count - 1)
             node.board.put('last_incompatible_qos', f'{topic}: {policy}')

@@ -50,6 +50,7 @@ from dlc_ros.core.pipeline import LEARNING
 from dlc_ros.core.pose_matching import PoseMatcher
 from dlc_ros.nodes import controller_choice as choice
 from dlc_ros.nodes.controller_io import ControllerIO
+from dlc_ros.nodes.controller_safety import SafetyActions
 from dlc_ros.nodes.controller_services import WeightsServices
 from dlc_ros.ros import controller_params as cp
 from dlc_ros.ros import conversions as cv
@@ -60,7 +61,7 @@ from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
 
 
-class ControllerNode(WeightsServices, Node):
+class ControllerNode(SafetyActions, WeightsServices, Node):
     """The ``dlc_controller`` node (see module docstring)."""
 
     def __init__(self, node_name='dlc_controller', *, context=None, parameter_overrides=None,
@@ -87,6 +88,7 @@ class ControllerNode(WeightsServices, Node):
                                  self.p['hardware_id'])
         self.board.set(Status.WAITING_FOR_JOINT_STATES)
         self.tracker = DesiredTracker()
+        self._init_safety()
         self.paused = False
         self._primed = False
         self._last_t = None
@@ -172,6 +174,8 @@ class ControllerNode(WeightsServices, Node):
                                    'non-finite joint position or velocity',
                                    'rejected_joint_states')
             t = cv.stamp_to_sec(msg.header.stamp)
+            if self._discontinuous(t, q):
+                return  # clock backwards or a joint jump: trajectory dropped, holding
             first = self._last_t is None
             dt = math.inf if first else t - self._last_t
             if not first and dt == 0.0:
@@ -212,16 +216,10 @@ class ControllerNode(WeightsServices, Node):
         """Validate a desired trajectory (DESIGN.md 2.1); accept it or keep the current one."""
         arr = cv.trajectory_arrays(msg)
         ok, reason = validate_trajectory(**arr.validation_args())
-        if not ok:
-            # WARN like its /diagnostics entry: the node carries on with the current motion
-            self.get_logger().warning(f'trajectory rejected: {reason}; keeping current motion',
-                                      throttle_duration_sec=1.0)
-            self.board.event(Status.REJECTED_TRAJECTORY, f'trajectory rejected: {reason}',
-                             'rejected_trajectories')
-            self.board.put('last_rejected_trajectory', reason)
-            return
+        reason = self._admit(arr) if ok else reason
+        if reason:
+            return self._refuse(reason)
         with self._lock:
-            self.tracker.submit(arr.times, arr.positions, arr.velocities, arr.stamp)
             self.io.markers.set_path(arr.positions)
         self.board.count('accepted_trajectories')
         self.get_logger().info(f'trajectory accepted: {len(arr.times)} points, '
@@ -259,9 +257,9 @@ class ControllerNode(WeightsServices, Node):
             self._primed = False
             return self._zero_out(Status.PAUSED)
         desired = self.tracker.sample(t, x)
+        self._report_refusals()
         if desired is None:
-            self._primed = False
-            return self._zero_out(Status.IDLE)
+            return self._idle()
         x_d, xdot_d, t_traj, phase = desired
         if t_error is not None:
             x_d = self.tracker.sample(t_error, x)[0]
@@ -345,7 +343,8 @@ class ControllerNode(WeightsServices, Node):
                 reason = f'no pose for {pose_age:.2f} s'
             else:
                 return
-            self._primed = False
+            # a started trajectory never resumes by itself
+            self._drop_trajectory(f'{reason} (watchdog)', started_only=True)
             # the source may come back with a new clock (restarted simulator): the next
             # state starts a fresh dt chain (not refused as 'backwards'), with a new pose
             self._last_t = None

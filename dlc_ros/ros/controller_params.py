@@ -11,6 +11,7 @@ otherwise it is refused with the reason and the last good set is kept.
 from dlc_ros import robots
 from dlc_ros.core import registry
 from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
+from dlc_ros.nodes.robot_limits import limits_of
 from dlc_ros.ros.parameters import check_choices, NodeParam as P
 from dlc_ros.ros.qos import DURABILITIES
 
@@ -28,7 +29,9 @@ NODE_SPECS = (
       read_only=True, choices=CONTROLLER_TYPES),
     P('robot', 'string', robots.DEFAULT_ROBOT,
       'robot description (dlc_ros.robots) whose DH table is the known structure of '
-      'adaptive_jacobian (A2); the other controllers do not use it',
+      'adaptive_jacobian (A2); the node also takes the joint speed limits (bound of '
+      'max_joint_velocity, joint-jump check) and the reach bound from it; the learning '
+      'controllers do not use it',
       read_only=True, choices=robots.ROBOTS),
     P('joint_names', 'string_array', UR_JOINTS,
       'all joints of the command vector, in the order of '
@@ -77,6 +80,26 @@ NODE_SPECS = (
       read_only=True),
     P('hardware_id', 'string', 'ur5e', 'hardware_id of the /diagnostics entry',
       read_only=True),
+    P('position_jump_tolerance', 'double', 0.01,
+      'a controlled joint moving more than its speed limit x dt plus this between two '
+      'joint states (robot reset or moved) drops the trajectory: zero command, WARN, rad',
+      1e-4, 1.0),
+    P('check_reach', 'bool', True,
+      'refuse trajectories with a point beyond the arm\'s reach (a sphere around the '
+      'shoulder derived from the robot description); false only for fault injection'),
+    P('max_trajectory_speed', 'double', 1.0,
+      'largest Cartesian speed a trajectory may imply (interpolated, including the move '
+      'from the current desired position), m/s; UR5e data sheet: typical TCP speed 1 m/s',
+      1e-3, 10.0),
+    P('max_trajectory_acceleration', 'double', 2.0,
+      'largest Cartesian acceleration a trajectory may imply (interpolated), m/s^2',
+      1e-3, 1000.0),
+    P('max_start_delay', 'double', 30.0,
+      'a non-zero header.stamp at most this far ahead of the latest joint-state stamp '
+      '(the controller\'s clock) is accepted, s', 0.0, 1e6),
+    P('max_start_age', 'double', 1.0,
+      'a non-zero header.stamp at most this far behind the latest joint-state stamp is '
+      'accepted (it then starts part-way), s', 0.0, 1e6),
     P('trajectory_durability', 'string', 'volatile',
       'durability of the /dlc_controller/trajectory subscription (RELIABLE, depth 10): '
       'volatile (ros2_controllers convention, every publisher matches) or transient_local '
@@ -98,7 +121,8 @@ def check_node_values(values):
     kind = values['controller_type']
     if kind not in registry.names():   # the live registry: a controller registered later
         return f'controller_type={kind!r} is not one of {list(registry.names())}'
-    reason = check_choices(NODE_SPECS, {k: values[k] for k in ('robot', 'trajectory_durability')})
+    chosen = ('robot', 'trajectory_durability')
+    reason = check_choices(NODE_SPECS, {k: values[k] for k in chosen})
     if reason:
         return reason
     joints, controlled = list(values['joint_names']), list(values['controlled_joints'])
@@ -111,6 +135,19 @@ def check_node_values(values):
         return f'controlled_joints {extra} are not in joint_names {joints}'
     if not values['dt_min'] < values['dt_max']:
         return f'dt_min = {values["dt_min"]} must be < dt_max = {values["dt_max"]}'
+    return speed_limit_problem(values['max_joint_velocity'], controlled, values['robot'])
+
+
+def speed_limit_problem(max_joint_velocity, controlled, robot_name):
+    """Return why max_joint_velocity exceeds a controlled joint's limit, or ''."""
+    robot = limits_of(robot_name)
+    known = [j for j in controlled if j in robot.joint_names]
+    if not known:
+        return ''
+    limit = float(min(robot.speed_limit(known)))
+    if max_joint_velocity > limit:
+        return (f'max_joint_velocity = {max_joint_velocity} rad/s exceeds the joint speed '
+                f'limit {limit:.4g} rad/s of the {robot.name} (robot description)')
     return ''
 
 

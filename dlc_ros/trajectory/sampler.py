@@ -98,3 +98,41 @@ class PiecewiseTrajectory:
         dx = ((6 * s2 - 6 * s) * p0 + (3 * s2 - 4 * s + 1) * m0
               + (-6 * s2 + 6 * s) * p1 + (3 * s2 - 2 * s) * m1) / h
         return x, dx
+
+    def peak_speed(self, per_segment=32):
+        """
+        Return (largest |xdot_d| (m/s), time (s)) of the interpolant.
+
+        Each segment's speed is evaluated at ``per_segment + 1`` evenly spaced
+        points (the velocity is quadratic in time: within 0.1 % of the true peak).
+        """
+        if len(self.times) < 2:
+            return 0.0, float(self.times[0])
+        s = np.linspace(0.0, 1.0, per_segment + 1)[None, :, None]
+        p0, p1 = self.positions[:-1, None, :], self.positions[1:, None, :]
+        h = np.diff(self.times)[:, None, None]
+        m0, m1 = self.velocities[:-1, None, :] * h, self.velocities[1:, None, :] * h
+        dx = ((6 * s ** 2 - 6 * s) * p0 + (3 * s ** 2 - 4 * s + 1) * m0
+              + (-6 * s ** 2 + 6 * s) * p1 + (3 * s ** 2 - 2 * s) * m1) / h
+        speed = np.linalg.norm(dx, axis=2)
+        i, j = np.unravel_index(int(np.argmax(speed)), speed.shape)
+        t = self.times[i] + s[0, j, 0] * (self.times[i + 1] - self.times[i])
+        return float(speed[i, j]), float(t)
+
+    def peak_acceleration(self):
+        """
+        Return (largest |xddot_d| (m/s^2), time (s)) of the interpolant.
+
+        The acceleration of a cubic Hermite segment is linear in time, so its
+        largest norm is at one of the segment's ends: exact.
+        """
+        if len(self.times) < 2:
+            return 0.0, float(self.times[0])
+        p0, p1 = self.positions[:-1], self.positions[1:]
+        h = np.diff(self.times)[:, None]
+        m0, m1 = self.velocities[:-1] * h, self.velocities[1:] * h
+        a_start = (-6 * p0 - 4 * m0 + 6 * p1 - 2 * m1) / h ** 2
+        a_end = (6 * p0 + 2 * m0 - 6 * p1 + 4 * m1) / h ** 2
+        norms = np.stack([np.linalg.norm(a_start, axis=1), np.linalg.norm(a_end, axis=1)])
+        k, i = np.unravel_index(int(np.argmax(norms)), norms.shape)
+        return float(norms[k, i]), float(self.times[i + k])

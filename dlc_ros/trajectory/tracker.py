@@ -9,6 +9,12 @@ state stamps).  If its first point has ``time_from_start`` > 0 it is reached
 smoothly from where the desired position is now (the current trajectory's
 sample, or the measured position when none is active).  After the last point
 the final position is held.
+
+A trajectory may carry a ``check(trajectory, stamp, t)`` (reach, implied
+speed, stamp against the clock, :mod:`dlc_ros.trajectory.validation`) to run
+when it would take over, for trajectories received before the controller
+knew its clock and position; a refusal keeps the current motion and is kept
+in :attr:`DesiredTracker.refusals` for the node to report.
 """
 
 from dlc_ros.trajectory.sampler import PiecewiseTrajectory
@@ -24,20 +30,37 @@ class DesiredTracker:
         self._start = 0.0
         self._pending = None
         self.generation = 0
+        self.refusals = []
 
     @property
     def active(self):
         """Return True once a trajectory has been activated (or is pending)."""
         return self._current is not None or self._pending is not None
 
-    def submit(self, times, positions, velocities=None, stamp=0.0):
+    @property
+    def started(self):
+        """Return True once a trajectory has taken over (it may be waiting or holding)."""
+        return self._current is not None
+
+    def submit(self, times, positions, velocities=None, stamp=0.0, check=None):
         """
         Queue a validated trajectory; it takes over at the next :meth:`sample`.
 
         times (K,) s from start, positions (K, 3) m, velocities (K, 3) m/s or
-        None, stamp (s) start time, 0 = start at the next sample.
+        None, stamp (s) start time, 0 = start at the next sample; ``check``
+        see the module docstring (None: already checked).
         """
-        self._pending = (times, positions, velocities, float(stamp))
+        self._pending = (times, positions, velocities, float(stamp), check)
+
+    def preview(self, times, positions, velocities, t, x_measured):
+        """Return the PiecewiseTrajectory a submission would become if it took over at t."""
+        start_pos, start_vel = self._start_state(t, x_measured)
+        return PiecewiseTrajectory(times, positions, velocities, start_pos, start_vel)
+
+    def _start_state(self, t, x_measured):
+        if self._current is not None:
+            return self._current.sample(t - self._start)
+        return x_measured, None
 
     def clear(self):
         """Drop every trajectory (back to idle)."""
@@ -65,14 +88,15 @@ class DesiredTracker:
         return x_d, xdot_d, t_traj, phase
 
     def _activate(self, t, x_measured):
-        times, positions, velocities, stamp = self._pending
+        times, positions, velocities, stamp, check = self._pending
         self._pending = None
         start = t if stamp == 0.0 else stamp
-        if self._current is not None:
-            start_pos, start_vel = self._current.sample(t - self._start)
-        else:
-            start_pos, start_vel = x_measured, None
-        # the prefix point sits at the new trajectory's time 0
-        self._current = PiecewiseTrajectory(times, positions, velocities, start_pos, start_vel)
+        # the prefix point (where the desired position is now) sits at the new time 0
+        trajectory = self.preview(times, positions, velocities, t, x_measured)
+        reason = check(trajectory, stamp, t) if check is not None else ''
+        if reason:
+            self.refusals.append(reason)
+            return
+        self._current = trajectory
         self._start = start
         self.generation += 1
