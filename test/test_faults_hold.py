@@ -103,8 +103,8 @@ def test_sim_reset_drops_the_trajectory(make_loop):
 
 
 def test_watchdog_recovery_does_not_resume(make_loop):
-    """H3: the measurements stop (> 1 s) mid-move and come back: the move stays dropped."""
-    loop = make_loop(relay=True, controller=dict(joint_state_timeout=1.0, pose_timeout=1.0))
+    """H3: the measurements stop (> 2 s) mid-move and come back: the move stays dropped."""
+    loop = make_loop(relay=True)  # watchdog 2 s (faults_support.CONTROLLER)
     loop.send_move(offset=(0.0, 0.0, -0.05), duration=3.0)
     loop.tracking()
     loop.run_for(0.5)
