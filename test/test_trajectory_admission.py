@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dlc_ros.nodes.motion_hold import Hold, IDLE, JointContinuity
-from dlc_ros.nodes.robot_limits import limits_of, reach_sphere
+from dlc_ros.robots.limits import limits_of, reach_sphere
 from dlc_ros.robots import ur5e
 from dlc_ros.trajectory.sampler import PiecewiseTrajectory
 from dlc_ros.trajectory.validation import motion_problem, MotionLimits, stamp_problem

@@ -116,7 +116,8 @@ PARAMETER_SPECS = (
        'lambda_max of the damped pseudo-inverse (reached at sigma_min = 0), m/rad',
        1e-9, 10.0),
     _p('max_joint_velocity', 'double', 1.0,
-       'per-joint speed limit; the whole command vector is scaled to respect it, rad/s',
+       'per-joint speed limit; the whole command vector is scaled to respect it (the '
+       'controller node refuses values above the robot\'s joint speed limit), rad/s',
        1e-6, 100.0),
     _p('command_norm_limit', 'double', 50.0,
        'divergence guard: an unscaled command with a larger norm stops the controller '

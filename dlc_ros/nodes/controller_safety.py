@@ -12,7 +12,7 @@ import time
 
 from dlc_ros.contract import Status
 from dlc_ros.nodes.motion_hold import Hold, JointContinuity
-from dlc_ros.nodes.robot_limits import limits_of
+from dlc_ros.robots.limits import limits_of
 from dlc_ros.trajectory.validation import motion_problem, MotionLimits, stamp_problem
 
 

@@ -3,8 +3,8 @@ One experiment run over ROS 2: sim, controller and recorder as child processes.
 
 The experiment's own node (``dlc_experiment``) publishes the desired
 trajectory once the controller and the recorder subscribed it (the
-controller's subscription is volatile, docs/interface.md) with an explicit ``header.stamp`` = the
-start time S0 in simulated time, so the lap timing written into the
+controller's subscription is volatile, docs/interface.md) with an explicit
+``header.stamp`` = the start time S0 in simulated time, so the lap timing written into the
 recording's ``dlc_ros`` metadata (lap_start = S0 + Plan.shape_start) is exact
 before anything moves, and follows progress from the ``/diagnostics`` of the
 simulator (sim_time) and the controller (status).

@@ -16,7 +16,7 @@ random joint configurations within the joint limits, plus 2 % for the
 sampling.  It is capped by the triangle-inequality bound (the sum of the
 link translations beyond frame 1), which no configuration can exceed.  For
 every arm of :mod:`dlc_ros.robots` both are printed by
-``python -m dlc_ros.nodes.robot_limits``.
+``python -m dlc_ros.robots.limits``.
 """
 
 from dataclasses import dataclass
