@@ -118,8 +118,9 @@ def test_unreachable_target_with_reach_check_off_is_chased_safely(make_loop):
     loop.run_for(1.0)
     status, reason = board.status
     print('after 1 s:', status, reason)
-    # chased at the limit (WARN), or stopped by the command-norm guard (ERROR, latched)
-    assert (status == 'WARN' and 'velocity limit' in reason) or \
+    # chased at the limit (WARN), into the stretched-arm singularity (WARN, damped), or
+    # stopped by the command-norm guard (ERROR, latched)
+    assert (status == 'WARN' and ('velocity limit' in reason or 'singularity' in reason)) or \
         (status == 'ERROR' and 'command_norm_limit' in reason), (status, reason)
     assert n < len(loop.diag)
     loop.assert_commands_safe()
