@@ -145,3 +145,20 @@ def test_rejection_is_logged_at_the_level_diagnostics_report(rig, capfd):
     assert level == 'WARN'
     lines = [ln for ln in capfd.readouterr().err.splitlines() if 'trajectory rejected' in ln]
     assert lines and all(ln.startswith(f'[{level}]') for ln in lines), (level, lines)
+
+
+def test_trajectory_before_any_state_is_checked_when_it_would_start(ros):
+    """Received before the controller knows its clock: the stamp check runs at take-over."""
+    node = make_controller(ros)
+    robot = FakeRobot(ros)
+    x0 = tool0_position(robot.q)
+    # stamped 1000 s after the first joint state the robot will send (t = 1.002 s)
+    robot.send_trajectory([0.0, 0.5], [x0, x0 + [0.0, 0.0, 0.002]], stamp=cv.sec_to_time(1001.0))
+    _accepted(node, 1)  # the message checks passed; the clock is not known yet
+    robot.wait_connected()
+    robot.send()
+    wait_for(lambda: node.board.counter('rejected_trajectories') == 1, 5, 'the refusal')
+    reason = node.board.value('last_rejected_trajectory')
+    assert 'ahead of the controller\'s clock' in reason, reason
+    assert not node.tracker.started
+    np.testing.assert_array_equal(robot.send(), np.zeros(6))

@@ -63,3 +63,12 @@ def test_config_files_validate(name):
     else:
         assert (cfg.kp_initial, cfg.kp_final, cfg.kp_ramp_duration) == (0.01, 10.0, 20.0)
         assert math.isclose(cfg.region_bound, 0.001)
+
+
+def test_max_joint_velocity_is_bounded_by_the_robot_description():
+    values = {s.name: s.default for s in cp.ALL_SPECS}
+    assert cp.check_node_values(values) == ''
+    values['max_joint_velocity'] = 3.2  # just above the UR5e's pi rad/s
+    reason = cp.check_node_values(values)
+    assert 'exceeds the joint speed limit 3.142 rad/s of the ur5e' in reason, reason
+    assert cp.check_change(values, {'max_joint_velocity': math.pi}) == ''
