@@ -8,6 +8,17 @@ from sim_support import LockstepDriver, lockstep_node
 GOOD = [0.2, -0.1, 0.15, 0.0, 0.0, 0.1]
 
 
+def _wait_warn(diags, text):
+    """Wait for a WARN /diagnostics status whose message mentions ``text``; return it."""
+    def warned():
+        for msg in diags.all():
+            st = msg.status[0]
+            if st.level == DiagnosticStatus.WARN and text in st.message:
+                return st
+        return None
+    return wait_for(warned, 10.0, f'WARN diagnostics mentioning {text!r}')
+
+
 def test_bad_commands_dropped_and_reported(ros, capfd):
     """Invalid (NaN, wrong length) commands: the node keeps stepping with the last good one."""
     driver = LockstepDriver(ros)
@@ -28,14 +39,7 @@ def test_bad_commands_dropped_and_reported(ros, capfd):
     np.testing.assert_allclose(last.velocity, GOOD, atol=0.01)
     assert node._counts['dropped'] == len(bad)
 
-    def warned():
-        for msg in diags.all():
-            st = msg.status[0]
-            if st.level == DiagnosticStatus.WARN and 'invalid command' in st.message:
-                return st
-        return None
-
-    status = wait_for(warned, 10.0, 'WARN diagnostics about dropped commands')
+    status = _wait_warn(diags, 'invalid command')
     values = {kv.key: kv.value for kv in status.values}
     assert int(values['commands_dropped' if 'commands_dropped' in values else 'dropped']) >= 1
     # logged at the level /diagnostics reports
@@ -80,14 +84,7 @@ def test_clamped_commands_are_reported(ros):
     np.testing.assert_allclose(node.sim.command, [0.0, 0.0, np.pi, 0.0, 0.0, 0.0])
     assert node._counts['clamped_commands'] == 2
 
-    def warned():
-        for msg in diags.all():
-            st = msg.status[0]
-            if st.level == DiagnosticStatus.WARN and 'clamped' in st.message:
-                return st
-        return None
-
-    status = wait_for(warned, 10.0, 'WARN diagnostics about clamped commands')
+    status = _wait_warn(diags, 'clamped')
     assert '6.4 rad/s on elbow_joint' in status.message, status.message
     values = {kv.key: kv.value for kv in status.values}
     assert int(values['clamped_commands']) == 2
