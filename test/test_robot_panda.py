@@ -50,3 +50,21 @@ def test_panda_plan_starts_at_its_home_and_stays_reachable():
         assert not PANDA.limit_problem(q)
         assert PANDA.tool0_position(q)[0] > 0.3  # in front of the base
         assert np.linalg.svd(PANDA.position_jacobian(q), compute_uv=False)[-1] > 0.1
+
+
+def test_benchmark_roster_builds_seven_joint_controllers_for_the_panda():
+    from dlc_ros.bench import roster, tracking
+    q = PANDA.home
+
+    def truth():
+        return PANDA.position_jacobian(q)
+
+    for name in ('A0_known_jacobian', 'A2_adaptive_jacobian', 'A4_broyden'):
+        ctrl = roster.build(name, truth, q, robot='panda', log=lambda *_: None)
+        res = ctrl.step(q, np.zeros(7), PANDA.tool0_position(q),
+                        PANDA.tool0_position(q) + [0.01, 0.0, 0.0], np.zeros(3), 0.002, 0.0)
+        assert res.ok and res.qdot.shape == (7,)
+        # the least-norm command moves the tool towards the target
+        assert (PANDA.position_jacobian(q) @ res.qdot)[0] > 0.0
+    with pytest.raises(ValueError, match='UR5e workspace'):
+        tracking.make_plan('circle', PANDA.tool0_position(q), offset=PANDA.experiment_offset)

@@ -1,8 +1,9 @@
 """
 Core suite: compute time of one controller step, for every controller.
 
-Each controller of the roster runs on a kinematic UR5e plant (exact DH
-kinematics, q += dt qdot at 2 ms) following a 2 cm circle near home, and
+Each controller of the roster runs on a kinematic plant of the robot
+description (``robot``, default the UR5e; exact DH kinematics, q += dt qdot
+of the controlled joints at 2 ms) following a 2 cm circle near home, and
 only its ``step`` call is timed (time.perf_counter_ns); the plant, the
 reference and the true Jacobian callable of A0 are outside the timed call
 except A0's own Jacobian lookup, which is part of its step.  The deep
@@ -16,42 +17,44 @@ import numpy as np
 
 from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.roster import build, NAMES
-from dlc_ros.robots import ur5e as kin
+from dlc_ros import robots
 
 
-def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print):
+def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print, robot='ur5e'):
     """Return timing_figures of ``steps`` timed steps of controller ``name``."""
-    q = kin.HOME_Q.copy()
-    x0 = kin.tool0_position(q)
+    arm = robots.get(robot)
+    idx = arm.controlled_indices()
+    q = np.array(arm.home, dtype=float)
+    x0 = arm.tool0_position(q)
 
     def true_jacobian():
-        return kin.position_jacobian(q)[:, :3]
+        return arm.position_jacobian(q)[:, idx]
 
-    ctrl = build(name, true_jacobian, q, log=log)
+    ctrl = build(name, true_jacobian, q, log=log, robot=robot)
     ctrl.reset(x0)
-    qdot = np.zeros(3)
+    qdot = np.zeros(len(idx))
     samples = []
     for i in range(warmup + steps):
         t = i * dt
         w = 2.0 * np.pi / 4.0
         x_d = x0 + 0.02 * np.array([np.cos(w * t) - 1.0, np.sin(w * t), 0.0])
         xdot_d = 0.02 * w * np.array([-np.sin(w * t), np.cos(w * t), 0.0])
-        x = kin.tool0_position(q)
+        x = arm.tool0_position(q)
         t0 = time.perf_counter_ns()
-        res = ctrl.step(q[:3], qdot, x, x_d, xdot_d, dt, t)
+        res = ctrl.step(q[idx], qdot, x, x_d, xdot_d, dt, t)
         t1 = time.perf_counter_ns()
         if i >= warmup:
             samples.append((t1 - t0) * 1e-9)
         qdot = res.qdot
-        q[:3] += dt * qdot
+        q[idx] += dt * qdot
     return timing_figures(samples)
 
 
-def run(controllers=NAMES, steps=3000, log=print):
+def run(controllers=NAMES, steps=3000, log=print, robot='ur5e'):
     """Return {'controllers': {name: timing}, 'core_step': dict or reason}."""
-    out = {'controllers': {}}
+    out = {'controllers': {}, 'robot': robot}
     for name in controllers:
-        out['controllers'][name] = fig = time_controller(name, steps, log=log)
+        out['controllers'][name] = fig = time_controller(name, steps, log=log, robot=robot)
         log(f'  {name:22s} median {fig["median_us"]:7.1f} us, p99 {fig["p99_us"]:7.1f} us')
     try:
         from dlc_ros.bench import core_step

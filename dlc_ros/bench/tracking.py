@@ -1,11 +1,12 @@
 """
-Tracking suite: every controller closed loop on the MuJoCo UR5e, in-process.
+Tracking suite: every controller closed loop on the MuJoCo arm, in-process.
 
 No ROS: :class:`sim_bridge.sim_core.ArmSim` and the controller run in
 lockstep at 500 Hz (one sim step per control step, as the sim node's
-lockstep mode does).  Each control step reads q, qdot of the three major
-joints and the measured tool0 position, calls ``controller.step`` and holds
-the command (wrists zero) for one period.  A controller in ERROR commands
+lockstep mode does).  The arm is a robot description (``robot``, default the
+UR5e).  Each control step reads q, qdot of its controlled joints (UR5e: the
+three major ones) and the measured tool0 position, calls ``controller.step``
+and holds the command (the other joints zero) for one period.  A controller in ERROR commands
 zero (as the node would); a run whose |dx| exceeds ``ABORT_ERROR`` is
 stopped and reported as diverged.
 
@@ -23,6 +24,10 @@ Trajectories (DESIGN.md section 5, dlc_ros.trajectory.compose):
 - ``lemniscate_direct``: as the paper's region experiment: from home the
   8 s move to the initial position (learning on), then the laps start at
   once with x_d(0) = c + r1 0.24 m away (no approach segment).
+
+Another arm than the UR5e runs the two lemniscate kinds with the paper's
+points moved by its ``experiment_offset`` (as ``experiment --robot``); the
+circle and the Lissajous figure are placed for the UR5e's workspace only.
 
 The k_p ramp clock (``kp_ramp_start``): ``plan`` (default) starts it with
 the trajectory (at home); ``lemniscate`` (the paper's t / T read on the
@@ -63,12 +68,22 @@ def lissajous(t, period, laps, centre, a, u, b, v):
     return x, xdot
 
 
-def make_plan(kind, home_x, laps=3, lap_period=None):
-    """Return (Plan, lap_period) of trajectory ``kind`` starting at home_x (3,)."""
+def make_plan(kind, home_x, laps=3, lap_period=None, offset=(0.0, 0.0, 0.0)):
+    """
+    Return (Plan, lap_period) of trajectory ``kind`` starting at home_x (3,).
+
+    offset (3,) m: a robot's ``experiment_offset``, moving the paper's points
+    (lemniscate kinds only; the others refuse a non-zero one).
+    """
+    offset = np.asarray(offset, dtype=float)
+    if np.any(offset) and not kind.startswith('lemniscate'):
+        raise ValueError(f'trajectory {kind!r} is placed for the UR5e workspace only; '
+                         'use lemniscate or lemniscate_direct with another robot')
     if kind == 'lemniscate':
         period = lap_period or shapes.PAPER_PERIOD
         plan = compose.lemniscate_plan(period=period, laps=laps, rate=RATE,
-                                       initial_position=shapes.PAPER_INITIAL_POSITION,
+                                       centre=shapes.PAPER_CENTRE + offset,
+                                       initial_position=shapes.PAPER_INITIAL_POSITION + offset,
                                        start_position=home_x, start_duration=8.0,
                                        approach_duration=5.0)
         return plan, period
@@ -88,16 +103,16 @@ def make_plan(kind, home_x, laps=3, lap_period=None):
         period = lap_period or shapes.PAPER_PERIOD
 
         def lap_fn(t):
-            return shapes.lemniscate(t, period, laps)
+            return shapes.lemniscate(t, period, laps, shapes.PAPER_CENTRE + offset)
         # the move ends at the initial position; x_d then jumps to c + r1 (0.24 m)
         return compose.plan([(period * laps, lap_fn)], RATE,
-                            [np.asarray(home_x, float), shapes.PAPER_INITIAL_POSITION],
-                            [8.0]), period
+                            [np.asarray(home_x, float),
+                             shapes.PAPER_INITIAL_POSITION + offset], [8.0]), period
     raise ValueError(f'unknown trajectory {kind!r}; choose from {list(KINDS)}')
 
 
 def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
-            condition='ideal', seed=0, kp_ramp_start='plan', prior=None):
+            condition='ideal', seed=0, kp_ramp_start='plan', prior=None, robot='ur5e'):
     """
     Run controller ``name`` on trajectory ``kind``; return a dict of figures.
 
@@ -110,28 +125,31 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
     ``kp_ramp_start``: see the module docstring; ``prior``: pre-training
     settings of the deep networks (roster.build).
     The figures use the true position of the controlled point (the tool tip).
+    ``robot``: the arm (dlc_ros.robots; see the module docstring).
     """
     if kp_ramp_start not in KP_RAMP_STARTS:
         raise ValueError(f'kp_ramp_start {kp_ramp_start!r}: choose from {list(KP_RAMP_STARTS)}')
     cond = conditions.get(condition)
     dt = 1.0 / RATE
-    sim = ArmSim(control_period=dt, seed=seed, **cond.sensor)
-    plan, period = make_plan(kind, sim.true_point_position, laps, lap_period)
+    sim = ArmSim(control_period=dt, seed=seed, robot=robot, **cond.sensor)
+    idx = sim.robot.controlled_indices()
+    plan, period = make_plan(kind, sim.true_point_position, laps, lap_period,
+                             sim.robot.experiment_offset)
     overrides = dict(deep_overrides or {})
     overrides['kp_ramp_start_time'] = plan.shape_start if kp_ramp_start == 'lemniscate' else 0.0
-    ctrl = build(name, lambda: sim.jacobian()[:, :3], sim.q, log=log,
-                 deep_overrides=overrides, seed=seed, prior=prior)
+    ctrl = build(name, lambda: sim.jacobian()[:, idx], sim.q, log=log,
+                 deep_overrides=overrides, seed=seed, prior=prior, robot=robot)
     steps = len(plan.times)
     tool_step = None
     if cond.tool is not None:
         tool_step = int(round((plan.shape_start + (conditions.TOOL_LAP - 1) * period) / dt))
     matcher = PoseMatcher() if cond.pose_matching else None
     err = np.full((steps, 3), np.nan)
-    qd = np.zeros((steps, 3))
+    qd = np.zeros((steps, len(idx)))
     damped = np.zeros(steps, bool)
     scaled = np.zeros(steps, bool)
     errors, first_error, diverged, held = 0, '', False, 0
-    cmd = np.zeros(6)
+    cmd = np.zeros(sim.num_joints)
     ctrl.reset(sim.tool0_position)
     wall = time.perf_counter()
     for i in range(steps):
@@ -139,14 +157,14 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
             sim.set_sensor(tool_offset=cond.tool)
         q, qdot = sim.measured_q, sim.qdot
         if matcher is None:
-            res = ctrl.step(q[:3], qdot[:3], sim.tool0_position, plan.positions[i],
+            res = ctrl.step(q[idx], qdot[idx], sim.tool0_position, plan.positions[i],
                             plan.velocities[i], dt, plan.times[i])
         else:
-            res = _matched_step(ctrl, matcher, i * dt, q[:3], qdot[:3], plan, i, dt)
+            res = _matched_step(ctrl, matcher, i * dt, q[idx], qdot[idx], plan, i, dt)
             for sample in sim.pose_samples:  # after the joint state, as the node sees them
                 matcher.add_pose(sample.stamp_step * dt, sample.position)
         err[i] = sim.true_point_position - plan.positions[i]
-        qd[i] = qdot[:3]
+        qd[i] = qdot[idx]
         if res is None:
             held += 1
         else:
@@ -154,7 +172,7 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
             if not res.ok:
                 errors += 1
                 first_error = first_error or f't={plan.times[i]:.3f}s: {res.reason}'
-            cmd[:3] = res.qdot
+            cmd[idx] = res.qdot
         sim.set_velocity_command(cmd)
         sim.step()
         if not np.linalg.norm(err[i]) < ABORT_ERROR:
@@ -167,6 +185,7 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
     if diverged:
         out['last_lap_rms_mm'] = out['last_lap_max_mm'] = None
     out.update(controller=name, trajectory=kind, condition=condition, seed=seed, laps=laps,
+               robot=sim.robot.name,
                kp_ramp_start=kp_ramp_start, prior=prior or {},
                lap_period_s=period, steps=n, held_steps=held, error_steps=errors,
                first_error=first_error, diverged=diverged, wall_s=wall,
@@ -188,7 +207,7 @@ def _matched_step(ctrl, matcher, t, q, qdot, plan, i, dt):
 
 
 def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=False,
-        log=print, deep_overrides=None, kp_ramp_start='plan'):
+        log=print, deep_overrides=None, kp_ramp_start='plan', robot='ur5e'):
     """Run every controller on every trajectory; return a list of result dicts."""
     rows = []
     for kind in trajectories:
@@ -197,7 +216,8 @@ def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=
             period = 8.0 if kind.startswith('lemniscate') else 5.0
         for name in controllers:
             row = run_one(name, kind, laps=laps, lap_period=period, log=log,
-                          deep_overrides=deep_overrides, kp_ramp_start=kp_ramp_start)
+                          deep_overrides=deep_overrides, kp_ramp_start=kp_ramp_start,
+                          robot=robot)
             log(f'  {kind:10s} {name:22s} last-lap rms {_fmt(row["last_lap_rms_mm"])} mm, '
                 f'max {_fmt(row["last_lap_max_mm"])} mm; rms per lap '
                 f'{", ".join(_fmt(v) for v in row["lap_rms_mm"])} mm '

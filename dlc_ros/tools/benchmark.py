@@ -25,6 +25,11 @@ for ``--seeds`` seeds in a pool of ``--workers`` processes and prints one
 table per trajectory (conditions as columns); ``--figure FILE`` draws the
 comparison (dlc_ros.bench.condition_grid).
 
+``--robot NAME`` (dlc_ros.robots, default ur5e) runs the core and tracking
+suites on that arm: its controlled joints (Panda: all seven), pre-training
+near its home, the lemniscate moved into its workspace (the circle and the
+Lissajous figure are UR5e-only).
+
 ``--quick`` shortens laps (T = 8 s lemniscate, 5 s circle), timing samples
 and pipeline windows.  ``--json FILE`` writes every figure.
 """
@@ -36,6 +41,7 @@ import platform
 import sys
 import time
 
+from dlc_ros import robots
 from dlc_ros.bench.conditions import NAMES as CONDITION_NAMES
 from dlc_ros.cli import parse
 
@@ -71,6 +77,9 @@ def _parser():
     p.add_argument('--checkpoint', metavar='FILE',
                    help='with --condition: append each finished run to FILE (JSON lines) '
                         'and skip the runs already in it (resume)')
+    p.add_argument('--robot', choices=robots.ROBOTS, default=robots.DEFAULT_ROBOT,
+                   help='arm of the core and tracking suites (default ur5e; another arm: '
+                        'lemniscate trajectories only, no --condition)')
     p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='plan',
                    help='k_p ramp clock: plan (the trajectory start; default) or lemniscate '
                         '(the first lap starts it, the paper\'s t/T; see docs/gains.md)')
@@ -117,7 +126,8 @@ def _suite_core(args, out):
     from dlc_ros.bench import compute
     from dlc_ros.bench.roster import NAMES
     from dlc_ros.bench.table import core_table
-    res = compute.run(args.controllers or NAMES, steps=1000 if args.quick else 3000, log=_log)
+    res = compute.run(args.controllers or NAMES, steps=1000 if args.quick else 3000, log=_log,
+                      robot=args.robot)
     out['core'] = res
     return core_table(res)
 
@@ -148,10 +158,12 @@ def _suite_tracking(args, out):
     region, tracking_cfg = configs(overrides)
     out['gains'] = {'region': gains(region), 'tracking': gains(tracking_cfg)}
     if args.condition:
+        if args.robot != robots.DEFAULT_ROBOT:
+            raise ValueError('--condition runs on the UR5e only (no --robot)')
         return _condition_grid(args, out, overrides)
     rows = tracking.run(args.controllers or NAMES, _kinds(args), laps=args.laps,
                         quick=args.quick, log=_log, deep_overrides=overrides,
-                        kp_ramp_start=args.kp_ramp_start)
+                        kp_ramp_start=args.kp_ramp_start, robot=args.robot)
     out['deep_overrides'] = overrides
     out['tracking'] = rows
     text = gains_lines + '\n\n' + tracking_table(rows) + '\n\n' + lap_table(rows)
@@ -179,7 +191,9 @@ def _suite_sweep(args, out):
 
 
 def _kinds(args):
-    """Return the tracking suite's trajectories (default: lemniscate, circle)."""
+    """Return the tracking suite's trajectories (default: lemniscate and circle, or lemniscate)."""
+    if args.robot != robots.DEFAULT_ROBOT:
+        return args.trajectories or ['lemniscate']
     return args.trajectories or ['lemniscate', 'circle']
 
 
