@@ -89,8 +89,9 @@ def build(name, true_jacobian, start_q=None, log=print, deep_overrides=None, see
     (default home; the initial Jacobian of those that need one, the fixed
     angles of the other joints in the kinematic structure); deep_overrides:
     ControllerConfig settings changed for the DEEP ones (e.g. a sensitivity
-    study of eta or beta); seed: the prior's seed (the pre-training samples and training order of the
-    weights-file controllers and A3, A2's length error signs); 0 is the
+    study of eta or beta); seed: the prior's seed (the pre-training samples
+    and training order of the weights-file controllers and A3, A2's length
+    error signs); 0 is the
     default prior; prior: pre-training settings of the weights-file
     controllers changed from bench.pretrained.DEFAULTS (e.g. a poor prior:
     fewer samples and epochs, bench.sweep.PRIORS).
