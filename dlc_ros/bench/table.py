@@ -37,9 +37,16 @@ def tracking_table(rows):
 
 def core_table(core):
     """Return the per-step compute time table."""
-    rows = [(name, f['median_us'], f['p99_us']) for name, f in core['controllers'].items()]
+    nan = float('nan')
+    rows = [(name, f['median_us'], f['p99_us'], f.get('cpu_median_us', nan))
+            for name, f in core['controllers'].items()]
     step = core.get('core_step')
     if isinstance(step, dict):
-        rows += [(f'core_step.run ({v})', f['median_us'], f['p99_us'])
+        rows += [(f'core_step.run ({v})', f['median_us'], f['p99_us'], nan)
                  for v, f in step.items()]
-    return render(('controller step', 'median us', 'p99 us'), rows, ('s', '.1f', '.1f'))
+    text = render(('controller step', 'median us', 'p99 us', 'CPU median us'), rows,
+                  ('s', '.1f', '.1f', '.1f'))
+    if 'loadavg' in core:
+        text += '\nload average (1, 5, 15 min) at the end: ' + ', '.join(
+            f'{v:.2f}' for v in core['loadavg'])
+    return text

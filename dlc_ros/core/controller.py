@@ -23,7 +23,7 @@ import numpy as np
 from dlc_ros.core import registry
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.control_law import control_command
-from dlc_ros.core.error_functions import region_terms_of_floats, sign, tracking_potential
+from dlc_ros.core.error_functions import region_terms_of_floats
 from dlc_ros.core.network import ColumnNetworks
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.pipeline import (ERROR, LEARNING, OK, REINITIALISE, StepPipeline,
@@ -130,7 +130,7 @@ class DeepJacobianController(StepPipeline):
         """Return eq16 (region) or eq16a (tracking) from the current weights."""
         c, dx = self.config, s.dx
         if c.variant == 'tracking':
-            E, S, s.p_track = dx, sign(dx), tracking_potential(dx)
+            E, S, s.p_track = dx, np.sign(dx), 0.5 * float(dx @ dx)
         else:
             E, s.p_track, S = region_terms_of_floats(dx.tolist(), c.region_bound,
                                                      c.region_exponent, c.sat_width)
@@ -149,7 +149,8 @@ class DeepJacobianController(StepPipeline):
         if c.variant == 'tracking':
             s.E_hat = e_hat
             pots = np.empty(len(e_hat) + 1)
-            pots[:-1] = tracking_potential(e_hat)
+            np.einsum('ij,ij->i', e_hat, e_hat, out=pots[:-1])
+            pots[:-1] *= 0.5
         else:
             rows = [region_terms_of_floats(row, c.observer_bound, c.region_exponent)
                     for row in e_hat.tolist()]

@@ -267,7 +267,7 @@ class StepPipeline:
         s.dt_learn = dt if dt <= c.max_step_dt else c.max_step_dt
 
         # estimate J_hat, then the control law on its damped pseudo-inverse
-        J = self.estimate(s)
+        J = np.asarray(self.estimate(s), dtype=float)
         if not all_finite(J):
             return self._error('non-finite Jacobian estimate', kp,
                                latch=not self.jacobian_is_input, norms=norms)

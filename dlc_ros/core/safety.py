@@ -24,10 +24,18 @@ import math
 
 import numpy as np
 
+try:   # the LAPACK gufunc behind np.linalg.svd(full_matrices=False), without its wrapper
+    from numpy.linalg._umath_linalg import svd_s as _svd_reduced
+except ImportError:  # pragma: no cover - another numpy layout: the public call
+    def _svd_reduced(J):
+        return np.linalg.svd(J, full_matrices=False)
+
 
 def all_finite(*arrays):
     """Return True when every element of every array is finite."""
     # A sum is non-finite iff an element is (or the sum overflows, also unsafe).
+    if len(arrays) == 1:
+        return math.isfinite(arrays[0].sum())
     return math.isfinite(np.concatenate(arrays, axis=None).sum())
 
 
@@ -37,15 +45,18 @@ def damped_pinv(J, sigma_threshold, lambda_max):
 
     Damping engages only when sigma_min < sigma_threshold (see module doc).
     """
-    U, s, Vt = np.linalg.svd(J, full_matrices=False)
-    s_min = s[-1]
-    damped = bool(s_min < sigma_threshold)
+    # Same LAPACK routine and result as np.linalg.svd; its Python wrapper (type
+    # and shape checks on an array the step already checked) was half the time.
+    U, s, Vt = _svd_reduced(J)
+    s_min = float(s[-1])
+    damped = s_min < sigma_threshold
     if damped:
         lam2 = lambda_max * lambda_max * (1.0 - (s_min / sigma_threshold) ** 2)
         inv_s = s / (s * s + lam2)
     else:
         inv_s = 1.0 / s
-    return (Vt.T * inv_s) @ U.T, s, damped
+    Vt *= inv_s[:, None]                    # Vt is this call's own array
+    return Vt.T @ U.T, s, damped
 
 
 def condition_number(singular_values):
@@ -61,7 +72,7 @@ def scale_to_velocity_limit(qdot, limit):
     The whole vector is scaled, keeping the task-space direction (as MoveIt
     Servo does); limit (rad/s) is a scalar or per-joint (m,).
     """
-    if np.ndim(limit) == 0:
+    if isinstance(limit, (float, int)) or np.ndim(limit) == 0:
         ratio = max(map(abs, qdot.tolist())) / limit
     else:
         ratio = float(np.max(np.abs(qdot) / limit))
