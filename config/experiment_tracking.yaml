@@ -67,6 +67,7 @@ dlc_controller:
     weights_file: ''
     autosave_path: ''
     autosave_period: 60.0
+    diagnostics_decimation: 1       # diagnostic topics every N-th step (docs/realtime.md)
     publish_diagnostics_rate: 2.0
     watchdog_rate: 20.0
     hardware_id: ur5e

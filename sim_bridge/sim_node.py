@@ -48,7 +48,6 @@ import numpy as np
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 from std_msgs.msg import Float64MultiArray
@@ -59,6 +58,7 @@ from dlc_ros.cli import parse
 from dlc_ros.ros import markers as mk
 from dlc_ros.ros.diagnostics import unit_key
 from dlc_ros.ros import topics
+from dlc_ros.ros.executors import add_executor_argument, make_executor
 from dlc_ros.ros.spin import spin_until_shutdown
 from sim_bridge import sensor_model
 from sim_bridge import sim_messages as sm
@@ -249,8 +249,9 @@ class SimNode(Node):
         sim = self.sim
         t = sm.stamp(sim.step_count * self._period_ns)
         self._pub_clock.publish(sm.fill_clock(self._msg_clock, t))
-        self._pub_js.publish(sm.fill_joint_state(self._msg_js, t, sim.measured_q, sim.qdot,
-                                                 sim.effort))
+        last = self.p['joint_state_last']
+        if not last:
+            self._publish_joint_state(t)
         drop = self.p['pose_drop_probability']
         for sample in sim.pose_samples:  # none, one or (latency just lowered) several
             if drop > 0.0 and self._drop_rng.random() < drop:
@@ -261,10 +262,17 @@ class SimNode(Node):
                 sample.position, sample.quaternion))
         if self.p['publish_jacobian']:
             self._pub_jac.publish(sm.fill_jacobian(self._msg_jac, sim.jacobian()))
+        if last:    # the controller steps on the joint state: the rest of the step is there
+            self._publish_joint_state(t)
         if self._marker_gate.due(sim.step_count * self._period_ns):
             self._pub_markers.publish(self._markers.build(t, sim.q, sim.true_point_position,
                                                           sim.jacobian()))
         self._last_publish_wall = time.monotonic()
+
+    def _publish_joint_state(self, t):
+        sim = self.sim
+        self._pub_js.publish(sm.fill_joint_state(self._msg_js, t, sim.measured_q, sim.qdot,
+                                                 sim.effort))
 
     def _publish_diagnostics(self):
         now, steps = time.monotonic(), self.sim.step_count
@@ -307,17 +315,21 @@ def main(argv=None):
     parser = argparse.ArgumentParser(
         prog='sim', description='MuJoCo arm simulator node (parameters via --ros-args; '
         'robot:=<name> picks the arm)')
-    _, ros_args = parse(parser, argv)
+    add_executor_argument(parser)
+    args, ros_args = parse(parser, argv)
     rclpy.init(args=['sim', *ros_args])
     node = None
     try:
+        executor = make_executor(args.executor)
         node = SimNode()
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
         spin_until_shutdown(executor)
     except (InvalidParameterTypeException, InvalidParameterValueException, ValueError) as exc:
         print(f'sim: invalid parameter: {exc}', file=sys.stderr)
         return 2
+    except Exception:  # noqa: B902 - a signal during start-up shut the context down
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -84,6 +84,10 @@ SIM_PARAMS = (
     SimParam('publish_jacobian', True,
              'publish the ground-truth 3 x n position Jacobian on /sim/jacobian',
              None, None, False, None),
+    SimParam('joint_state_last', True,
+             'publish /joint_states after the pose and /sim/jacobian of the same step, so a '
+             'controller stepping on the joint state has them already (false: joint state '
+             'first; docs/realtime.md)', None, None, True, None),
     SimParam('diagnostics_period', 0.5, 'period of /diagnostics (s, wall clock)',
              0.05, 10.0, False, None),
     SimParam('marker_rate', 30.0,

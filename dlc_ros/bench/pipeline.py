@@ -16,10 +16,21 @@ probe node in this process subscribes ``/joint_states`` and
   seen by the probe, so transport to the probe cancels to first order),
   median and p99, plus the fraction of states left without a command.
 
+Every figure comes with the load average (os.getloadavg) at the end of its
+session, and the suite first measures the rclpy floor, a two-process
+JointState ping-pong (dlc_ros.bench.pingpong), to read the latency against.
+Options (``Settings``): the executor of every process (``--executor``),
+the controller's ``diagnostics_decimation``, the simulator's
+``joint_state_last``, a CPU hog (one busy process per core) and cProfile
+of the controller and simulator processes (``profile_dir``).
+
 Figures only; the ROS domain is the caller's ROS_DOMAIN_ID or a free one.
 """
 
+import dataclasses
+import multiprocessing
 import os
+import pstats
 import subprocess
 import sys
 import tempfile
@@ -33,6 +44,7 @@ from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.pretrained import pretrained_weights
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.ros.domain import ros_domain
+from dlc_ros.ros.executors import make_executor
 from dlc_ros.trajectory import shapes
 
 
@@ -49,11 +61,36 @@ def available():
     return ''
 
 
-def _start(module, *args, ros=()):
-    cmd = [sys.executable, '-m', module, *args]
+@dataclasses.dataclass
+class Settings:
+    """What a pipeline run varies (the levers of docs/realtime.md)."""
+
+    executor: str = 'single'          # rclpy executor of every process
+    diagnostics_decimation: int = 1   # controller: diagnostic topics every N-th step
+    joint_state_last: bool = True     # sim: joint state published after pose / jacobian
+    hog: bool = False                 # one busy process per core during the run
+    profile_dir: str = ''             # cProfile the controller and sim into this folder
+
+
+def _start(module, *args, ros=(), profile='', log_dir=None):
+    cmd = [sys.executable, *(['-m', 'cProfile', '-o', profile] if profile else []),
+           '-m', module, *args]
     if ros:
         cmd += ['--ros-args', *[a for kv in ros for a in ('-p', kv)]]
-    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    err = subprocess.DEVNULL
+    if log_dir:
+        err = open(os.path.join(log_dir, module.rsplit('.', 1)[-1] + '.log'), 'w')
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+    proc.log = getattr(err, 'name', '')
+    return proc
+
+
+def _tail(path, n=5):
+    try:
+        with open(path) as f:
+            return ' | '.join(f.read().splitlines()[-n:])
+    except OSError:
+        return ''
 
 
 class _Probe:
@@ -76,11 +113,10 @@ class _Probe:
         self.commands.append(time.perf_counter())
 
 
-def _session(mode, record, seconds, warmup, weights, rate, startup_timeout=60.0):
+def _session(mode, record, seconds, warmup, weights, rate, settings, startup_timeout=60.0):
     """Run one pipeline session; return the probe's (states, commands) in the window."""
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     home = [float(v) for v in shapes.PAPER_HOME_POSITION]
     procs = []
     tmp = tempfile.mkdtemp(prefix='dlc_bench_')
@@ -91,27 +127,36 @@ def _session(mode, record, seconds, warmup, weights, rate, startup_timeout=60.0)
         spin = None
         try:
             probe = _Probe(ctx)
-            executor = SingleThreadedExecutor(context=ctx)
+            executor = make_executor(settings.executor, context=ctx)
             executor.add_node(probe.node)
             spin = threading.Thread(target=_spin, args=(executor, stop), daemon=True)
             spin.start()
+            ex = ('--executor', settings.executor)
+            prof = settings.profile_dir
+            tag = f'{mode}{"_recording" if record else ""}'
             if record:
                 procs.append(_start('dlc_ros.recording.recorder_node', '--output',
-                                    os.path.join(tmp, 'run.mcap')))
-            procs.append(_start('dlc_ros.nodes.controller_node', ros=(
+                                    os.path.join(tmp, 'run.mcap'), *ex, log_dir=tmp))
+            procs.append(_start('dlc_ros.nodes.controller_node', *ex, log_dir=tmp, ros=(
                 f'weights_file:={weights}', 'variant:=tracking', 'kp_initial:=10.0',
-                'kp_final:=10.0')))
-            procs.append(_start('sim_bridge.sim_node', ros=(
-                f'mode:={mode}', f'publish_rate:={float(rate)}')))
-            procs.append(_start('dlc_ros.nodes.trajectory_node', ros=(
+                'kp_final:=10.0', f'diagnostics_decimation:={settings.diagnostics_decimation}'),
+                profile=os.path.join(prof, f'controller_{tag}.prof') if prof else ''))
+            procs.append(_start('sim_bridge.sim_node', *ex, log_dir=tmp, ros=(
+                f'mode:={mode}', f'publish_rate:={float(rate)}',
+                f'joint_state_last:={str(settings.joint_state_last).lower()}'),
+                profile=os.path.join(prof, f'sim_{tag}.prof') if prof else ''))
+            procs.append(_start('dlc_ros.nodes.trajectory_node', log_dir=tmp, ros=(
                 'kind:=lemniscate', 'laps:=10', 'use_start_position:=true',
                 f'start_position:={home}', 'start_duration:=8.0')))
             deadline = time.monotonic() + startup_timeout
             while len(probe.commands) < 10:
                 if time.monotonic() > deadline:
                     raise RuntimeError('the pipeline did not start (no commands)')
-                if any(p.poll() is not None for p in procs):
-                    raise RuntimeError('a pipeline process exited during start-up')
+                dead = [p for p in procs if p.poll() is not None]
+                if dead:
+                    raise RuntimeError(f'{dead[0].log} exited '
+                                       f'{dead[0].returncode} during start-up: '
+                                       f'{_tail(dead[0].log)}')
                 time.sleep(0.05)
             t0 = time.perf_counter() + warmup
             time.sleep(warmup + seconds)
@@ -121,7 +166,7 @@ def _session(mode, record, seconds, warmup, weights, rate, startup_timeout=60.0)
             if spin is not None:
                 spin.join(timeout=5.0)
             for p in reversed(procs):
-                p.terminate()
+                p.send_signal(2)     # SIGINT: a clean exit, so cProfile writes its file
             for p in procs:
                 try:
                     p.wait(timeout=10.0)
@@ -154,23 +199,100 @@ def _latency(states, commands):
     return lat
 
 
-def run(seconds=10.0, warmup=3.0, rate=500.0, log=print):
+def _unanswered(states, commands):
+    """
+    Return the fraction of states without a command (None without states).
+
+    The controller sends one command per state it steps, so states minus
+    commands in the window are the states it skipped (or whose command the
+    probe did not get).
+    """
+    if len(states) < 2:
+        return None
+    return max(0, len(states) - len(commands)) / len(states)
+
+
+def _burn(stop):
+    while not stop.is_set():
+        pass
+
+
+class CpuHog:
+    """One busy process per core while the block runs (the 'under load' case)."""
+
+    def __enter__(self):
+        ctx = multiprocessing.get_context('spawn')
+        self._stop = ctx.Event()
+        self._procs = [ctx.Process(target=_burn, args=(self._stop,), daemon=True)
+                       for _ in range(os.cpu_count() or 1)]
+        for p in self._procs:
+            p.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        for p in self._procs:
+            p.join(timeout=5.0)
+            if p.is_alive():
+                p.kill()
+
+
+def profile_summary(path, top=12):
+    """Return the top functions (own time) of a cProfile file as text lines."""
+    import io
+    buf = io.StringIO()
+    stats = pstats.Stats(path, stream=buf)
+    stats.sort_stats('tottime').print_stats(top)
+    lines = [ln for ln in buf.getvalue().splitlines() if ln.strip()]
+    return '\n'.join(lines[-(top + 1):])
+
+
+def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=True):
     """Return the pipeline figures (dict); raises RuntimeError if it cannot start."""
+    settings = settings or Settings()
+    if settings.profile_dir:
+        os.makedirs(settings.profile_dir, exist_ok=True)
     weights = pretrained_weights(ControllerConfig.tracking(), log=log)
-    out = {}
-    for record in (False, True):
-        states, _ = _session('lockstep', record, seconds, warmup, weights, rate)
-        key = 'lockstep_rtf_recording' if record else 'lockstep_rtf'
-        out[key] = _rtf(states)
-        log(f'  lockstep {"with" if record else "without"} recording: real-time factor '
-            f'{out[key]:.2f}' if out[key] else '  lockstep: no states')
-    states, commands = _session('realtime', False, seconds, warmup, weights, rate)
+    out = {'settings': dataclasses.asdict(settings)}
+    hog = CpuHog() if settings.hog else None
+    if hog:
+        hog.__enter__()
+    try:
+        if floor:
+            from dlc_ros.bench import pingpong
+            out['pingpong'] = pp = pingpong.run(settings.executor, pings=int(rate * seconds))
+            log(f'  rclpy ping-pong ({settings.executor}): round trip median '
+                f'{pp.get("median_us", float("nan")):.0f} us, p99 '
+                f'{pp.get("p99_us", float("nan")):.0f} us; load {_load()}')
+        for record in (False, True):
+            states, _ = _session('lockstep', record, seconds, warmup, weights, rate, settings)
+            key = 'lockstep_rtf_recording' if record else 'lockstep_rtf'
+            out[key] = _rtf(states)
+            out[key + '_loadavg'] = list(os.getloadavg())
+            log(f'  lockstep {"with" if record else "without"} recording: real-time factor '
+                f'{_fmt(out[key])}; load {_load()}')
+        states, commands = _session('realtime', False, seconds, warmup, weights, rate,
+                                    settings)
+    finally:
+        if hog:
+            hog.__exit__(None, None, None)
     lat = _latency(states, commands)
     out['realtime_rate_hz'] = (len(states) - 1) / (states[-1][0] - states[0][0]) \
         if len(states) > 1 else None
     out['latency'] = timing_figures(lat) if lat else None
-    out['states_without_command'] = max(0, len(states) - len(commands)) / max(1, len(states))
+    out['states_without_command'] = _unanswered(states, commands)
+    out['realtime_loadavg'] = list(os.getloadavg())
     if out['latency']:
         log(f'  realtime {rate:g} Hz: joint state -> command latency median '
-            f'{out["latency"]["median_us"]:.0f} us, p99 {out["latency"]["p99_us"]:.0f} us')
+            f'{out["latency"]["median_us"]:.0f} us, p99 {out["latency"]["p99_us"]:.0f} us, '
+            f'{100 * (out["states_without_command"] or 0):.1f} % states without a command; '
+            f'load {_load()}')
     return out
+
+
+def _fmt(v):
+    return 'n/a' if v is None else f'{v:.2f}'
+
+
+def _load():
+    return ', '.join(f'{v:.2f}' for v in os.getloadavg())

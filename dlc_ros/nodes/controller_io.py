@@ -45,6 +45,7 @@ class ControllerIO:
         # per-step messages are built once and refilled (rclpy serialises on publish)
         self._cmd_msg = Float64MultiArray()
         self.last_command_wall = float('-inf')
+        self._steps = 0
         self._desired_msg = cv.point_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
         self._error_msg = cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
         self._est_msgs = [cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
@@ -127,8 +128,17 @@ class ControllerIO:
         return self.cmd.wait_for_all_acked(timeout)
 
     def publish_step(self, stamp, cmd, x_d, res):
-        """Publish the command and every diagnostic topic of one successful step."""
+        """
+        Publish the command, then the diagnostic topics of one successful step.
+
+        The command goes first (the simulator waits for it); the diagnostic
+        topics follow on every ``diagnostics_decimation``-th step.
+        """
         self.publish_command(cmd)
+        self._steps += 1
+        if self._steps % self.node.p['diagnostics_decimation']:
+            self.markers.on_step(stamp, np.add(x_d, res.tracking_error), x_d, res.jacobian)
+            return
         msg = self._desired_msg
         msg.header.stamp = stamp
         msg.point.x, msg.point.y, msg.point.z = _floats(x_d)

@@ -40,7 +40,6 @@ import numpy as np
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -56,6 +55,7 @@ from dlc_ros.ros import controller_params as cp
 from dlc_ros.ros import conversions as cv
 from dlc_ros.ros import parameters
 from dlc_ros.ros.diagnostics import resolve, StatusBoard, unit_key
+from dlc_ros.ros.executors import add_executor_argument, make_executor
 from dlc_ros.ros.spin import spin_until_stopped, StopOnSignal
 from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
@@ -101,6 +101,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         self._last_js_wall = self._last_pose_wall = now
         self._zero = np.zeros(len(self.joints))
         self.last_result = None
+        self._last_good = None
         self.add_on_set_parameters_callback(parameters.vetting_callback(
             lambda changes: cp.check_change(self.p, changes)))
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -290,10 +291,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         cmd[self._cmd_index] = res.qdot
         self.io.publish_step(stamp, cmd, x_d, res)
         self.board.count('steps')
-        self.board.put(unit_key('kp', '1/s'), f'{res.kp:.4g}')
-        self.board.put('cond', f'{res.cond:.4g}')
-        self.board.put(unit_key('tracking_error_norm', 'm'),
-                       f'{np.linalg.norm(res.tracking_error):.4g}')
+        self._last_good = res       # its figures go on /diagnostics at the diagnostics rate
         text = 'holding final position' if phase == HOLDING else phase
         self.board.set(res.status, f'{text}: {res.reason}' if res.reason else text)
 
@@ -358,6 +356,12 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         stamp = self._stamp if self._stamp is not None else self.get_clock().now().to_msg()
         self.board.put('paused', self.paused)
         self.board.put('trajectory_active', self.tracker.active)
+        res = self._last_good
+        if res is not None:
+            self.board.put(unit_key('kp', '1/s'), f'{res.kp:.4g}')
+            self.board.put('cond', f'{res.cond:.4g}')
+            self.board.put(unit_key('tracking_error_norm', 'm'),
+                           f'{np.linalg.norm(res.tracking_error):.4g}')
         self.io.publish_diagnostics(self.board.render(stamp))
         self.io.markers.sync(self.tracker.active, stamp)
 
@@ -390,7 +394,8 @@ def main(argv=None):
         prog='controller',
         description='Deep-Jacobian learning controller (Matsuno and Cheah). Parameters via '
                     '--ros-args --params-file config/region.yaml (node dlc_controller).')
-    _, ros_args = parse(parser, argv)
+    add_executor_argument(parser)
+    args, ros_args = parse(parser, argv)
     # Own signal handling: the context must still be valid to publish zeros on exit.
     rclpy.init(args=['controller', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     # A flag, not an exception: a KeyboardInterrupt raised inside an rclpy call
@@ -399,7 +404,7 @@ def main(argv=None):
     node = None
     try:
         node = ControllerNode()
-        executor = SingleThreadedExecutor()
+        executor = make_executor(args.executor)
         executor.add_node(node)
         spin_until_stopped(executor, stop)
     except KeyboardInterrupt:

@@ -16,12 +16,12 @@ import argparse
 import sys
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from dlc_ros.cli import parse
 from dlc_ros.recording.mcap_sink import COMPRESSION
 from dlc_ros.recording.recorder import Recorder
+from dlc_ros.ros.executors import add_executor_argument, make_executor
 from dlc_ros.ros.spin import spin_until_shutdown
 
 
@@ -40,6 +40,7 @@ def build_parser():
                         help='uncompressed chunk size in bytes (default 1 MiB)')
     parser.add_argument('--flush-period', type=float, default=1.0,
                         help='seconds between flushes; a killed recorder loses at most this')
+    add_executor_argument(parser)
     parser.add_argument('--include-hidden', action='store_true',
                         help='also record hidden topics (a name part starting with _)')
     return parser
@@ -104,7 +105,7 @@ def main(argv=None):
                         metadata={'dlc_ros': metadata} if metadata else None,
                         compression=args.compression, chunk_size=args.chunk_size,
                         flush_period=args.flush_period, include_hidden=args.include_hidden)
-    executor = SingleThreadedExecutor()
+    executor = make_executor(args.executor)
     executor.add_node(node)
     code = 0
     try:

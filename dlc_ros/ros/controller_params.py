@@ -74,6 +74,10 @@ NODE_SPECS = (
       'file written by ~/save_weights, every autosave_period and at shutdown; empty: none'),
     P('autosave_period', 'double', 60.0, 'period of the automatic weights save, s',
       1.0, 86400.0, read_only=True),
+    P('diagnostics_decimation', 'integer', 1,
+      'publish desired_position, tracking_error, estimated_error/l* and learning_state '
+      'every N-th step (the command every step); 1 keeps recordings complete, larger N '
+      'saves CPU per step (docs/realtime.md)', 1, 1000),
     P('publish_diagnostics_rate', 'double', 2.0, 'rate of /diagnostics, Hz', 0.1, 100.0,
       read_only=True),
     P('watchdog_rate', 'double', 20.0, 'rate of the stale-input watchdog, Hz', 1.0, 1000.0,

@@ -18,14 +18,20 @@ import signal
 import threading
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
-def spin_until_shutdown(executor, context=None):
+def spin_until_shutdown(executor, context=None, period=0.1):
     """Spin ``executor`` until its context shuts down; return normally then."""
     ctx = context or rclpy.get_default_context()
     try:
-        executor.spin()
+        if isinstance(executor, SingleThreadedExecutor):
+            executor.spin()
+        else:
+            # rclpy's EventsExecutor (--executor events) did not deliver callbacks from
+            # spin() in the ping-pong; spin_once in a loop does (docs/realtime.md)
+            while ctx.ok():
+                executor.spin_once(timeout_sec=period)
     except (KeyboardInterrupt, ExternalShutdownException):
         return
     except Exception:

@@ -8,9 +8,12 @@ Suites (default: all that are available):
 - ``tracking``: every controller closed loop on the in-process MuJoCo UR5e
   at 500 Hz on the paper's lemniscate and a circle (dlc_ros.bench.tracking);
 - ``sim``: the simulator's benchmark (sim_bridge.bench.run);
-- ``pipeline``: real-time factor of the ROS pipeline in lockstep with and
-  without recording and the joint-state-to-command latency in realtime mode
-  (dlc_ros.bench.pipeline);
+- ``pipeline``: the rclpy ping-pong floor, real-time factor of the ROS
+  pipeline in lockstep with and without recording, the joint-state-to-command
+  latency and the states without a command in realtime mode, each with the
+  load average (dlc_ros.bench.pipeline; options ``--executor``,
+  ``--diagnostics-decimation``, ``--joint-state-first``, ``--hog``,
+  ``--profile``, docs/realtime.md);
 - ``sweep`` (only when named): learning gain x leakage x prior seed x
   trajectory x controller grid in a pool of ``--workers`` processes, JSON,
   tables, heat map and learning curves in ``--out`` and the gain rule's
@@ -94,6 +97,20 @@ def _parser():
                    help='pre-trainings of the sweep: default, poor (dlc_ros.bench.sweep.PRIORS)')
     g.add_argument('--out', metavar='DIR', default='sweep_out',
                    help='sweep output directory (default ./sweep_out)')
+    g = p.add_argument_group('pipeline suite (docs/realtime.md)')
+    g.add_argument('--executor', choices=('single', 'events'), default='single',
+                   help='rclpy executor of every pipeline process (default single)')
+    g.add_argument('--diagnostics-decimation', type=int, default=1, metavar='N',
+                   help="controller's diagnostics_decimation (default 1: every step)")
+    g.add_argument('--joint-state-first', action='store_true',
+                   help='simulator publishes the joint state before the pose (the old order)')
+    g.add_argument('--hog', action='store_true',
+                   help='run the pipeline suite next to one busy process per core')
+    g.add_argument('--profile', metavar='DIR', default='',
+                   help='cProfile the controller and simulator processes into DIR and print '
+                        'their top functions')
+    g.add_argument('--seconds', type=float, default=None,
+                   help='pipeline measurement window per session (default 10, quick 4)')
     return p
 
 
@@ -278,18 +295,45 @@ def _suite_pipeline(args, out):
     if reason:
         out['pipeline'] = {'skipped': reason}
         return f'skipped: the ROS pipeline is not importable ({reason})'
-    res = pipeline.run(seconds=4.0 if args.quick else 10.0, warmup=2.0 if args.quick else 3.0,
-                       log=_log)
+    settings = pipeline.Settings(executor=args.executor,
+                                 diagnostics_decimation=args.diagnostics_decimation,
+                                 joint_state_last=not args.joint_state_first, hog=args.hog,
+                                 profile_dir=args.profile)
+    seconds = args.seconds or (4.0 if args.quick else 10.0)
+    res = pipeline.run(seconds=seconds, warmup=2.0 if args.quick else 3.0, log=_log,
+                       settings=settings)
     out['pipeline'] = res
     lat = res.get('latency') or {}
-    return '\n'.join([
-        f'lockstep real-time factor, no recording:   {_f(res.get("lockstep_rtf"))}',
-        f'lockstep real-time factor, with recording: {_f(res.get("lockstep_rtf_recording"))}',
+    pp = res.get('pingpong') or {}
+    unanswered = res.get('states_without_command')
+
+    def load(key):
+        return ', '.join(f'{v:.2f}' for v in res.get(key) or ())
+    lines = [
+        f'settings: {settings}',
+        f'rclpy ping-pong floor (round trip):         median {_f(pp.get("median_us"), ".0f")}'
+        f' us, p99 {_f(pp.get("p99_us"), ".0f")} us (load {load_of(pp)})',
+        f'lockstep real-time factor, no recording:   {_f(res.get("lockstep_rtf"))}'
+        f' (load {load("lockstep_rtf_loadavg")})',
+        f'lockstep real-time factor, with recording: {_f(res.get("lockstep_rtf_recording"))}'
+        f' (load {load("lockstep_rtf_recording_loadavg")})',
         f'realtime mode publish rate:                {_f(res.get("realtime_rate_hz"))} Hz',
         f'joint state -> command latency:            median {_f(lat.get("median_us"), ".0f")}'
-        f' us, p99 {_f(lat.get("p99_us"), ".0f")} us (n = {lat.get("n", 0)})',
+        f' us, p99 {_f(lat.get("p99_us"), ".0f")} us (n = {lat.get("n", 0)}; '
+        f'load {load("realtime_loadavg")})',
         f'states without a command:                  '
-        f'{100.0 * res.get("states_without_command", 0.0):.1f} %'])
+        f'{_f(None if unanswered is None else 100.0 * unanswered, ".1f")} %']
+    if args.profile:
+        for name in sorted(os.listdir(args.profile)):
+            if name.endswith('.prof'):
+                lines += ['', f'profile {name} (own time):',
+                          pipeline.profile_summary(os.path.join(args.profile, name))]
+    return '\n'.join(lines)
+
+
+def load_of(figures):
+    """Return the load average recorded in a figures dict as text."""
+    return ', '.join(f'{v:.2f}' for v in figures.get('loadavg') or ())
 
 
 def _f(v, fmt='.2f'):
