@@ -103,7 +103,7 @@ def test_sim_reset_drops_the_trajectory(make_loop):
 
 
 def test_watchdog_recovery_does_not_resume(make_loop):
-    """H3: the measurements stop (> 2 s) mid-move and come back: the move stays dropped."""
+    """H3: the measurements stop (> 2 s) mid-move, the robot goes on: the move stays dropped."""
     loop = make_loop(relay=True)  # watchdog 2 s (faults_support.CONTROLLER)
     loop.send_move(offset=(0.0, 0.0, -0.05), duration=3.0)
     loop.tracking()
@@ -111,11 +111,33 @@ def test_watchdog_recovery_does_not_resume(make_loop):
     board = loop.ctrl.board
     loop.relay.js_fault = loop.relay.pose_fault = lambda msg: []
     loop.wait_diag('dlc_controller', 'WARN', 'watchdog', after=len(loop.diag))
-    wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
+    t_gap = loop.sim_time()
+    # the lockstep simulator goes on (lockstep_timeout) while the controller is blind
+    wait_for(lambda: loop.sim_time() > t_gap + 0.2, 30.0, 'the robot going on')
     loop.relay.js_fault = loop.relay.pose_fault = None
+    wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
     loop.wait_status('dlc_controller', 'WARN', 'trajectory dropped (no ')
+    loop.wait_diag('dlc_controller', 'WARN', 'the joint-state clock moved on')
     assert_holds(loop, 1.5)
     assert_new_trajectory_works(loop)
+    loop.assert_commands_safe()
+
+
+def test_stalled_world_resumes_after_the_watchdog(make_loop):
+    """H3b: no joint state for the watchdog's timeout, but the robot's clock stood still."""
+    loop = make_loop(relay=True, sim=dict(lockstep_timeout=60.0))
+    loop.send_move(offset=(0.0, 0.0, -0.02), duration=3.0)
+    loop.tracking()
+    board = loop.ctrl.board
+    # the relay swallows one state: the lockstep simulator waits for its answer (a
+    # stall of the whole loop, as on an overloaded machine)
+    loop.relay.js_fault = lambda msg: []
+    loop.wait_diag('dlc_controller', 'WARN', 'watchdog', after=len(loop.diag))
+    loop.relay.js_fault = None
+    loop.sim._publish_state()  # what the lockstep simulator re-sends on its timeout
+    steps = board.counter('steps')
+    wait_for(lambda: board.counter('steps') > steps + 20, 30.0, 'stepping on')
+    assert board.counter('dropped_trajectories') == 0 and loop.ctrl.tracker.started
     loop.assert_commands_safe()
 
 

@@ -47,10 +47,11 @@ def test_simulator_killed_and_restarted(make_loop):
     loop.wait_diag('dlc_controller', 'WARN', 'watchdog', after=n)
     np.testing.assert_array_equal(loop.last_command(), np.zeros(6))
     assert board.counter('watchdog_zeros') >= 1
-    wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
     n_cmd, n_states = len(loop.commands), len(loop.states)
     loop.start_sim(process=True)  # its clock starts again at zero, the arm at home
     wait_for(lambda: len(loop.states) > n_states + 5, 60.0, 'the restarted simulator')
+    wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
+    loop.wait_diag('dlc_controller', 'WARN', 'clock jumped backwards')
     loop.wait_status('dlc_controller', 'WARN', 'trajectory dropped')
     # on the new clock, past the old stamped start: nothing moves
     wait_for(lambda: loop.sim_time() > t_kill + 2.5, 120.0, 'the old start time')

@@ -341,8 +341,8 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
                 reason = f'no pose for {pose_age:.2f} s'
             else:
                 return
-            # a started trajectory never resumes by itself
-            self._drop_trajectory(f'{reason} (watchdog)', started_only=True)
+            # a started trajectory never resumes after the robot went on without us
+            self._watchdog_hold(reason, js_age > self.p['joint_state_timeout'])
             # the source may come back with a new clock (restarted simulator): the next
             # state starts a fresh dt chain (not refused as 'backwards'), with a new pose
             self._last_t = None

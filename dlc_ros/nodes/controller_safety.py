@@ -24,6 +24,28 @@ class SafetyActions:
         self.hold = Hold()
         self.continuity = JointContinuity(self.robot.speed_limit(self.controlled),
                                           self.p['position_jump_tolerance'])
+        self._watchdog_reason = None
+
+    def _watchdog_hold(self, reason, joint_states):
+        """
+        Handle a watchdog timeout (``reason``); ``joint_states``: the joint states stopped.
+
+        A pose timeout while joint states flow drops a started trajectory at
+        once (the robot's clock runs on); for stopped joint states the verdict
+        waits for the next state (:meth:`_after_watchdog`).
+        """
+        if not joint_states:
+            self._drop_trajectory(f'{reason} (watchdog)', started_only=True)
+        elif self.tracker.started and self._watchdog_reason is None:
+            self._watchdog_reason = reason
+
+    def _after_watchdog(self, t_prev, t):
+        """Drop the trajectory if the joint-state clock moved on during a watchdog timeout."""
+        reason, self._watchdog_reason = self._watchdog_reason, None
+        if reason is None or t_prev is None or t - t_prev <= self.p['dt_max']:
+            return
+        self._drop_trajectory(f'{reason} (watchdog); the joint-state clock moved on '
+                              f'{t - t_prev:.3f} s meanwhile', started_only=True)
 
     # ------------------------------------------------------------ drop, hold
     def _drop_trajectory(self, reason, started_only=False):
@@ -53,9 +75,12 @@ class SafetyActions:
         after it (the old clock) is forgotten.
         """
         self.continuity.tolerance = self.p['position_jump_tolerance']
+        t_prev = self.continuity.last_time
         problem = self.continuity.check(t, q, self.controlled)
         if not problem:
+            self._after_watchdog(t_prev, t)
             return False
+        self._watchdog_reason = None
         self._drop_trajectory(problem)
         self.board.event(Status.INPUT_DISCONTINUITY, problem, 'input_discontinuities')
         self._last_t = t

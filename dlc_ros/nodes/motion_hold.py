@@ -11,11 +11,15 @@ its clock is no longer the one the trajectory was planned for:
 * a controlled joint moved farther between two states than its speed limit
   allows (``|dq| > v_max dt + position_jump_tolerance``): the robot was reset
   (``/sim/reset``) or moved by something else;
-* the watchdog saw no joint state or pose for its timeout (a killed or
-  restarted simulator, a broken link) while a trajectory had taken over:
-  when the inputs come back, nothing resumes (a trajectory received while
-  the inputs were stale, e.g. before the simulator started, is kept and
-  starts when they come);
+* the watchdog saw no joint state for its timeout (a killed simulator, a
+  broken link) while a trajectory had taken over, and the joint states come
+  back with their clock moved on by more than ``dt_max`` (the robot went on
+  without the controller; a restarted clock counts as jumping backwards).
+  If the clock did not move on, the robot's world stood still too (the
+  machine or a lockstep simulator stalled) and the step chain continues.
+  A pose timeout while joint states flow drops it at once.  A trajectory
+  received while the inputs were stale (e.g. before the simulator started)
+  is kept and starts when they come;
 * ``~/reset`` (the documented recovery, see
   :mod:`dlc_ros.nodes.controller_services`).
 
@@ -44,6 +48,11 @@ class JointContinuity:
         self.speed_limits = np.asarray(speed_limits, dtype=float)
         self.tolerance = float(tolerance)
         self._last = None
+
+    @property
+    def last_time(self):
+        """Return the stamp (s) of the last state checked, or None."""
+        return None if self._last is None else self._last[0]
 
     def forget(self):
         """Start afresh: the next state is compared with nothing."""
