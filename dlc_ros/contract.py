@@ -1,5 +1,5 @@
 """
-The interface contract of dlc_ros, declared once: topics and status levels.
+The interface contract of dlc_ros, declared once: topics, status, parameter specs.
 
 Every topic the nodes, the recorder, the experiment and the report use is a
 :class:`Topic` here: its name (the Topic *is* the name string), its message
@@ -11,9 +11,18 @@ without ROS.  docs/interface.md documents the contract for users.
 
 Status levels (:class:`Level`) are those of diagnostic_msgs/DiagnosticStatus;
 they are ``str`` members, so ``Level.WARN == 'WARN'``.
+
+Every ROS parameter of every node is a :class:`ParamSpec` (the controller's
+learning settings in ``dlc_ros.core.config``, the node settings in
+``dlc_ros.ros.controller_params``, the simulator's in ``sim_bridge.sim_params``,
+the trajectory node's in its module); ``dlc_ros.ros.parameters`` builds the
+descriptors from them and :meth:`ParamSpec.problem` is the one check of a value.
 """
 
+import dataclasses
 import enum
+import math
+import numbers
 import re
 
 
@@ -184,3 +193,69 @@ class Status(enum.Enum):
     def of_step(cls, level):
         """Return the code of a core step with status ``level``."""
         return {'OK': cls.RUNNING, 'WARN': cls.STEP_WARNING, 'ERROR': cls.STEP_FAILED}[level]
+
+
+#: ROS parameter types of a ParamSpec and the Python type of one element.
+PARAM_TYPES = {'bool': bool, 'integer': int, 'double': float, 'string': str,
+               'integer_array': int, 'double_array': float, 'string_array': str}
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamSpec:
+    """
+    One ROS parameter: name, type, default, description (with units), range.
+
+    ``type`` is a key of :data:`PARAM_TYPES`; ``min``/``max`` apply to each
+    element of an array; ``choices`` lists the allowed values of a string;
+    ``read_only`` parameters cannot change after start.  ``default`` None:
+    the node supplies it at declaration (e.g. the robot's home pose).
+    """
+
+    name: str
+    type: str
+    default: object
+    description: str
+    min: object = None
+    max: object = None
+    read_only: bool = False
+    choices: tuple = ()
+
+    def __post_init__(self):
+        """Refuse an unknown type (a typo in a table)."""
+        if self.type not in PARAM_TYPES:
+            raise ValueError(f'parameter {self.name}: type {self.type!r} is not one of '
+                             f'{list(PARAM_TYPES)}')
+
+    def problem(self, value):
+        """Return why ``value`` is not acceptable for this parameter, or ''."""
+        if self.type.endswith('_array'):
+            if isinstance(value, (str, bytes)) or not hasattr(value, '__iter__'):
+                return f'{self.name} = {value!r} must be a list'
+            for item in value:
+                reason = self._element_problem(item)
+                if reason:
+                    return reason
+            return ''
+        return self._element_problem(value)
+
+    def _element_problem(self, value):
+        kind = PARAM_TYPES[self.type]
+        name = self.name
+        if kind is bool:
+            return '' if isinstance(value, bool) else f'{name} = {value!r} must be true or false'
+        if kind is str:
+            if not isinstance(value, str):
+                return f'{name} = {value!r} must be a string'
+            if self.choices and value not in self.choices:
+                return f'{name} = {value!r} is not one of {list(self.choices)}'
+            return ''
+        integer = kind is int
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
+                (integer and not float(value).is_integer()):
+            return f'{name} = {value!r} must be {"an integer" if integer else "a number"}'
+        if not math.isfinite(value):
+            return f'{name} = {value!r} is out of range [{self.min}, {self.max}] (not finite)'
+        if (self.min is not None and value < self.min) or \
+                (self.max is not None and value > self.max):
+            return f'{name} = {value!r} is out of range [{self.min}, {self.max}]'
+        return ''

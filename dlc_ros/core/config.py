@@ -1,11 +1,13 @@
 """
-Settings of the deep-Jacobian controller: one table, one dataclass.
+Settings of the deep-Jacobian controller: one table, one dataclass made from it.
 
 PARAMETER_SPECS is the single source of truth: the controller node declares
 its ROS parameters from it (type, description with units, range, read_only,
-choices) and ControllerConfig.validate() checks the same ranges plus the
-cross-parameter rules of the paper (a <= b, a_l <= b_l, positive gains).
-Defaults are the paper's Section 4 region-control settings.
+choices), ControllerConfig's fields and defaults are generated from it, and
+ControllerConfig.validate() checks the same ranges (ParamSpec.problem) plus
+the cross-parameter rules of the paper (a <= b, a_l <= b_l, positive gains).
+Defaults are the paper's Section 4 region-control settings; every default is
+written once, in the table.
 
 Learning-rate interpretation (``eta_mode``): the paper states eta = 0.01
 next to continuous-time laws dW/dt = alpha f(W) (eq9-eq261) without saying
@@ -17,28 +19,21 @@ the defaults).  ``per_second`` reads eta as a plain multiplier of the
 continuous laws: W += dt eta alpha f.
 """
 
-from collections import namedtuple
 import dataclasses
-import math
-import numbers
 
+from dlc_ros.contract import PARAM_TYPES, ParamSpec
 from dlc_ros.core.update_laws import WEIGHT_STEPS
 
 VARIANTS = ('region', 'tracking')
 ETA_MODES = ('per_step', 'per_second')
-
-#: One controller setting; min/max apply to each element of array types.
-#: type is a ROS parameter type name: double, integer, bool, string, integer_array.
-ParamSpec = namedtuple(
-    'ParamSpec', 'name type default description min max read_only choices')
 
 
 class ConfigError(ValueError):
     """A setting is out of range or inconsistent; the message names it."""
 
 
-def _p(name, type_, default, description, lo=None, hi=None, read_only=False, choices=None):
-    return ParamSpec(name, type_, default, description, lo, hi, read_only, choices)
+def _p(name, type_, default, description, lo=None, hi=None, read_only=False, choices=()):
+    return ParamSpec(name, type_, default, description, lo, hi, read_only, tuple(choices))
 
 
 PARAMETER_SPECS = (
@@ -130,47 +125,8 @@ PARAMETER_SPECS = (
 _SPECS = {s.name: s for s in PARAMETER_SPECS}
 
 
-@dataclasses.dataclass
-class ControllerConfig:
-    """Every controller setting (see PARAMETER_SPECS for units and ranges)."""
-
-    variant: str = 'region'
-    hidden_sizes: tuple = (24, 24, 24)
-    activation: str = 'sigmoid'
-    init_seed: int = 0
-    init_scale: float = 1.0
-    learning_enabled: bool = True
-    estimated_error_learning: bool = True
-    eta: float = 0.01
-    eta_mode: str = 'per_step'
-    control_period: float = 0.002
-    max_step_dt: float = 0.05
-    weight_step: str = 'bounded'
-    weight_rate_limit: float = 1.0
-    alpha_module_input: float = 1.0
-    alpha_module_output: float = 1.0
-    alpha_tracking_input: float = 1.0
-    alpha_tracking_output: float = 1.0
-    beta_module_input: float = 1.0
-    beta_module_output: float = 1.0
-    beta_tracking_input: float = 1.0
-    beta_tracking_output: float = 1.0
-    kp_initial: float = 0.01
-    kp_final: float = 10.0
-    kp_ramp_duration: float = 20.0
-    kp_ramp_start_time: float = 0.0
-    ks: float = 0.001
-    ksl: float = 0.001
-    region_bound: float = 0.001
-    observer_bound: float = 0.001
-    sat_width: float = 0.001
-    observer_sat_width: float = 0.001
-    region_exponent: int = 2
-    damping_sigma_threshold: float = 0.02
-    damping_max: float = 0.02
-    max_joint_velocity: float = 1.0
-    command_norm_limit: float = 50.0
-    weight_norm_limit: float = 1e4
+class _ConfigMethods:
+    """Methods of ControllerConfig (its fields come from PARAMETER_SPECS)."""
 
     @classmethod
     def tracking(cls, **overrides):
@@ -217,33 +173,19 @@ class ControllerConfig:
         return self
 
 
+#: Every controller setting (see PARAMETER_SPECS for units and ranges); one
+#: field per spec, in table order, with the spec's default.
+ControllerConfig = dataclasses.make_dataclass(
+    'ControllerConfig',
+    [(s.name, tuple if s.type.endswith('_array') else PARAM_TYPES[s.type],
+      dataclasses.field(default=s.default)) for s in PARAMETER_SPECS],
+    bases=(_ConfigMethods,),
+    namespace={'__doc__': 'Every controller setting (PARAMETER_SPECS: units, ranges).',
+               '__module__': __name__})
+
+
 def _check(spec, value):
-    """Check one value against its ParamSpec."""
-    name = spec.name
-    if spec.type == 'integer_array':
-        try:
-            items = tuple(value)
-        except TypeError:
-            raise ConfigError(f'{name} = {value!r} must be a list of integers') from None
-        for v in items:
-            _check_number(name, v, spec, integer=True)
-        return
-    if spec.type == 'bool':
-        if not isinstance(value, bool):
-            raise ConfigError(f'{name} = {value!r} must be true or false')
-        return
-    if spec.type == 'string':
-        if spec.choices and value not in spec.choices:
-            raise ConfigError(f'{name} = {value!r} is not one of {list(spec.choices)}')
-        return
-    _check_number(name, value, spec, integer=spec.type == 'integer')
-
-
-def _check_number(name, value, spec, integer):
-    """Check a number's type, finiteness and [min, max] range."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
-            (integer and not float(value).is_integer()):
-        kind = 'an integer' if integer else 'a number'
-        raise ConfigError(f'{name} = {value!r} must be {kind}')
-    if not math.isfinite(value) or not spec.min <= value <= spec.max:
-        raise ConfigError(f'{name} = {value!r} is out of range [{spec.min}, {spec.max}]')
+    """Raise ConfigError if ``value`` does not fit its ParamSpec."""
+    reason = spec.problem(value)
+    if reason:
+        raise ConfigError(reason)

@@ -38,9 +38,8 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dlc_ros.cli import parse
-from dlc_ros.contract import TRAJECTORY
+from dlc_ros.contract import ParamSpec as P, TRAJECTORY
 from dlc_ros.ros import conversions, parameters
-from dlc_ros.ros.parameters import NodeParam as P
 from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
 from dlc_ros.ros.spin import spin_until_shutdown
 from dlc_ros.trajectory import compose, shapes

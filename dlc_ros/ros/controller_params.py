@@ -9,10 +9,11 @@ otherwise it is refused with the reason and the last good set is kept.
 """
 
 from dlc_ros import robots
+from dlc_ros.contract import ParamSpec as P
 from dlc_ros.core import registry
 from dlc_ros.core.config import ConfigError, ControllerConfig, PARAMETER_SPECS
 from dlc_ros.robots.limits import limits_of
-from dlc_ros.ros.parameters import check_choices, NodeParam as P
+from dlc_ros.ros.parameters import check_choices
 from dlc_ros.ros.qos import DURABILITIES
 
 #: The default arm's joints and the joints its paper experiment controls.
