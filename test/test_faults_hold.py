@@ -117,9 +117,24 @@ def test_watchdog_recovery_does_not_resume(make_loop):
     loop.relay.js_fault = loop.relay.pose_fault = None
     wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
     loop.wait_status('dlc_controller', 'WARN', 'trajectory dropped (no ')
-    loop.wait_diag('dlc_controller', 'WARN', 'the joint-state clock moved on')
+    loop.wait_diag('dlc_controller', 'WARN', 'clock moved on')
     assert_holds(loop, 1.5)
     assert_new_trajectory_works(loop)
+    loop.assert_commands_safe()
+
+
+def test_pose_outage_drops_the_trajectory(make_loop):
+    """H3c: only the pose stops (> 2 s) while the joint states go on: dropped."""
+    loop = make_loop(relay=True)
+    loop.send_move(offset=(0.0, 0.0, -0.05), duration=3.0)
+    loop.tracking()
+    board = loop.ctrl.board
+    loop.relay.pose_fault = lambda msg: []
+    loop.wait_diag('dlc_controller', 'WARN', 'no pose for', after=len(loop.diag))
+    loop.relay.pose_fault = None
+    wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
+    loop.wait_diag('dlc_controller', 'WARN', 'the pose clock moved on')
+    assert_holds(loop, 1.0)
     loop.assert_commands_safe()
 
 

@@ -153,6 +153,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
             return
         with self._lock:
             self._last_pose_wall = time.monotonic()
+            self._pose_after_watchdog(cv.stamp_to_sec(msg.header.stamp))
             if self.matcher is not None:  # used at the next joint state
                 self.matcher.add_pose(cv.stamp_to_sec(msg.header.stamp), x)
                 return
@@ -342,7 +343,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
             else:
                 return
             # a started trajectory never resumes after the robot went on without us
-            self._watchdog_hold(reason, js_age > self.p['joint_state_timeout'])
+            self._watchdog_hold(reason)
             # the source may come back with a new clock (restarted simulator): the next
             # state starts a fresh dt chain (not refused as 'backwards'), with a new pose
             self._last_t = None

@@ -25,27 +25,40 @@ class SafetyActions:
         self.continuity = JointContinuity(self.robot.speed_limit(self.controlled),
                                           self.p['position_jump_tolerance'])
         self._watchdog_reason = None
+        self._watchdog_pending = {}
+        self._watchdog_pose_t = None
 
-    def _watchdog_hold(self, reason, joint_states):
+    def _watchdog_hold(self, reason):
         """
-        Handle a watchdog timeout (``reason``); ``joint_states``: the joint states stopped.
+        Handle a watchdog timeout (``reason``): the verdict waits for the inputs.
 
-        A pose timeout while joint states flow drops a started trajectory at
-        once (the robot's clock runs on); for stopped joint states the verdict
-        waits for the next state (:meth:`_after_watchdog`).
+        When the joint states and the pose come back, a clock that moved on
+        by more than ``dt_max`` across the gap (the robot went on without the
+        controller) drops a started trajectory; otherwise (a stalled machine
+        or lockstep simulator) it goes on.
         """
-        if not joint_states:
-            self._drop_trajectory(f'{reason} (watchdog)', started_only=True)
-        elif self.tracker.started and self._watchdog_reason is None:
+        if self.tracker.started and self._watchdog_reason is None:
             self._watchdog_reason = reason
+            self._watchdog_pending = {'joint state': True, 'pose': self._pose is not None}
+            self._watchdog_pose_t = self._pose[1] if self._pose is not None else None
 
-    def _after_watchdog(self, t_prev, t):
-        """Drop the trajectory if the joint-state clock moved on during a watchdog timeout."""
-        reason, self._watchdog_reason = self._watchdog_reason, None
-        if reason is None or t_prev is None or t - t_prev <= self.p['dt_max']:
+    def _after_watchdog(self, stream, t_prev, t):
+        """Give the verdict of one input stream (``stream``) after a watchdog timeout."""
+        reason = self._watchdog_reason
+        if reason is None or not self._watchdog_pending.get(stream):
             return
-        self._drop_trajectory(f'{reason} (watchdog); the joint-state clock moved on '
-                              f'{t - t_prev:.3f} s meanwhile', started_only=True)
+        if t_prev is not None and t - t_prev > self.p['dt_max']:
+            self._watchdog_reason = None
+            self._drop_trajectory(f'{reason} (watchdog); the {stream} clock moved on '
+                                  f'{t - t_prev:.3f} s meanwhile', started_only=True)
+            return
+        self._watchdog_pending[stream] = False
+        if not any(self._watchdog_pending.values()):
+            self._watchdog_reason = None
+
+    def _pose_after_watchdog(self, t):
+        """Verdict of the pose stream after a watchdog timeout (pose stamp t, s)."""
+        self._after_watchdog('pose', self._watchdog_pose_t, t)
 
     # ------------------------------------------------------------ drop, hold
     def _drop_trajectory(self, reason, started_only=False):
@@ -78,7 +91,7 @@ class SafetyActions:
         t_prev = self.continuity.last_time
         problem = self.continuity.check(t, q, self.controlled)
         if not problem:
-            self._after_watchdog(t_prev, t)
+            self._after_watchdog('joint state', t_prev, t)
             return False
         self._watchdog_reason = None
         self._drop_trajectory(problem)

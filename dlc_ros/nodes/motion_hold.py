@@ -11,15 +11,15 @@ its clock is no longer the one the trajectory was planned for:
 * a controlled joint moved farther between two states than its speed limit
   allows (``|dq| > v_max dt + position_jump_tolerance``): the robot was reset
   (``/sim/reset``) or moved by something else;
-* the watchdog saw no joint state for its timeout (a killed simulator, a
-  broken link) while a trajectory had taken over, and the joint states come
-  back with their clock moved on by more than ``dt_max`` (the robot went on
-  without the controller; a restarted clock counts as jumping backwards).
-  If the clock did not move on, the robot's world stood still too (the
-  machine or a lockstep simulator stalled) and the step chain continues.
-  A pose timeout while joint states flow drops it at once.  A trajectory
-  received while the inputs were stale (e.g. before the simulator started)
-  is kept and starts when they come;
+* the watchdog saw no joint state or pose for its timeout while a trajectory
+  had taken over, and the input comes back with its clock moved on by more
+  than ``dt_max`` across the gap (the robot went on without the controller:
+  a broken link, a killed simulator; a restarted clock counts as jumping
+  backwards).  If the clocks did not move on, the robot's world stood still
+  too (an overloaded machine, a lockstep simulator waiting for an answer)
+  and the trajectory goes on.  A trajectory received while the inputs were
+  stale (e.g. before the simulator started) is kept and starts when they
+  come;
 * ``~/reset`` (the documented recovery, see
   :mod:`dlc_ros.nodes.controller_services`).
 
