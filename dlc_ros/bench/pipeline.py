@@ -11,6 +11,9 @@ probe node in this process subscribes ``/joint_states`` and
 
 - lockstep real-time factor: simulated time (joint-state stamps) over wall
   time in a window after warm-up, with and without the recorder;
+- CPU time per simulator step of every process (controller, sim,
+  trajectory, recorder) over the same window, from /proc: what each lever
+  saves, much less disturbed by other jobs than the latency;
 - realtime mode at 500 Hz: joint-state-to-command latency, the arrival of
   each command minus the arrival of the newest joint state before it (both
   seen by the probe, so transport to the probe cancels to first order),
@@ -135,8 +138,10 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
             prof = settings.profile_dir
             tag = f'{mode}{"_recording" if record else ""}'
             if record:
+                # the recorder stays on its default executor: under the EventsExecutor
+                # its spin_once failed ('SystemError: null argument to internal routine')
                 procs.append(_start('dlc_ros.recording.recorder_node', '--output',
-                                    os.path.join(tmp, 'run.mcap'), *ex, log_dir=tmp))
+                                    os.path.join(tmp, 'run.mcap'), log_dir=tmp))
             procs.append(_start('dlc_ros.nodes.controller_node', *ex, log_dir=tmp, ros=(
                 f'weights_file:={weights}', 'variant:=tracking', 'kp_initial:=10.0',
                 'kp_final:=10.0', f'diagnostics_decimation:={settings.diagnostics_decimation}'),
@@ -158,9 +163,10 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
                                        f'{dead[0].returncode} during start-up: '
                                        f'{_tail(dead[0].log)}')
                 time.sleep(0.05)
-            t0 = time.perf_counter() + warmup
-            time.sleep(warmup + seconds)
-            t1 = time.perf_counter()
+            time.sleep(warmup)
+            t0, cpu0 = time.perf_counter(), _cpu_times(procs)
+            time.sleep(seconds)
+            t1, cpu1 = time.perf_counter(), _cpu_times(procs)
         finally:
             stop.set()
             if spin is not None:
@@ -175,7 +181,33 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
             rclpy.try_shutdown(context=ctx)
     states = [s for s in probe.states if t0 <= s[0] <= t1]
     commands = [c for c in probe.commands if t0 <= c <= t1]
-    return states, commands
+    steps = _sim_steps(states)
+    cpu = {name: (cpu1[name] - cpu0[name]) / steps * 1e6 for name in cpu0 if steps} \
+        if cpu0 and cpu1 else {}
+    return states, commands, cpu
+
+
+def _cpu_times(procs):
+    """Return {process name: CPU seconds used so far} (Linux /proc; {} elsewhere)."""
+    out = {}
+    for p in procs:
+        try:
+            with open(f'/proc/{p.pid}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+        except OSError:
+            return {}
+        name = os.path.basename(p.log)[:-4] if p.log else str(p.pid)
+        out[name] = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    return out
+
+
+def _sim_steps(states, dt=None):
+    """Return the simulator steps in the window (from the joint-state stamps)."""
+    if len(states) < 2:
+        return 0
+    stamps = sorted(s[1] for s in states)
+    dt = dt or min(b - a for a, b in zip(stamps, stamps[1:]) if b > a)
+    return int(round((stamps[-1] - stamps[0]) / dt))
 
 
 def _spin(executor, stop):
@@ -265,14 +297,17 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
                 f'{pp.get("median_us", float("nan")):.0f} us, p99 '
                 f'{pp.get("p99_us", float("nan")):.0f} us; load {_load()}')
         for record in (False, True):
-            states, _ = _session('lockstep', record, seconds, warmup, weights, rate, settings)
+            states, _, cpu = _session('lockstep', record, seconds, warmup, weights, rate,
+                                      settings)
             key = 'lockstep_rtf_recording' if record else 'lockstep_rtf'
             out[key] = _rtf(states)
             out[key + '_loadavg'] = list(os.getloadavg())
+            out[key + '_cpu_us_per_step'] = cpu
             log(f'  lockstep {"with" if record else "without"} recording: real-time factor '
-                f'{_fmt(out[key])}; load {_load()}')
-        states, commands = _session('realtime', False, seconds, warmup, weights, rate,
-                                    settings)
+                f'{_fmt(out[key])}; CPU per step {_cpu_text(cpu)}; load {_load()}')
+        states, commands, cpu = _session('realtime', False, seconds, warmup, weights, rate,
+                                         settings)
+        out['realtime_cpu_us_per_step'] = cpu
     finally:
         if hog:
             hog.__exit__(None, None, None)
@@ -286,12 +321,16 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
         log(f'  realtime {rate:g} Hz: joint state -> command latency median '
             f'{out["latency"]["median_us"]:.0f} us, p99 {out["latency"]["p99_us"]:.0f} us, '
             f'{100 * (out["states_without_command"] or 0):.1f} % states without a command; '
-            f'load {_load()}')
+            f'CPU per step {_cpu_text(cpu)}; load {_load()}')
     return out
 
 
 def _fmt(v):
     return 'n/a' if v is None else f'{v:.2f}'
+
+
+def _cpu_text(cpu):
+    return ', '.join(f'{k} {v:.0f} us' for k, v in cpu.items()) or 'n/a'
 
 
 def _load():

@@ -51,7 +51,7 @@ NODE_SPECS = (
       'WARN, s', 0.0, 60.0),
     P('sync_pose', 'bool', True,
       'wait for the pose carrying the joint state stamp before stepping (the simulator '
-      'publishes the joint state first); false: step at once with the latest pose'),
+      'publishes the pose first, joint_state_last); false: step at once with the latest pose'),
     P('pose_matching', 'bool', False,
       'for a pose slower and later than the joint states (camera, motion capture): step '
       'once per new pose on the joint state of its stamp, hold the command in between '

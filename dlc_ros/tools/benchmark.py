@@ -323,6 +323,12 @@ def _suite_pipeline(args, out):
         f'load {load("realtime_loadavg")})',
         f'states without a command:                  '
         f'{_f(None if unanswered is None else 100.0 * unanswered, ".1f")} %']
+    for key, label in (('lockstep_rtf', 'lockstep'), ('lockstep_rtf_recording',
+                                                      'lockstep + recording'),
+                       ('realtime', 'realtime')):
+        cpu = res.get(key + '_cpu_us_per_step') or {}
+        lines.append(f'CPU per simulator step, {label + ":":22s}'
+                     + ', '.join(f'{k} {v:.0f} us' for k, v in cpu.items()))
     if args.profile:
         for name in sorted(os.listdir(args.profile)):
             if name.endswith('.prof'):
