@@ -81,9 +81,10 @@ def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
     from dlc_ros.resources import config_file, read_params
     for variant in ('region', 'tracking'):
         paper = read_params(config_file(f'{variant}.yaml'))
+        overrides = read_params(config_file(f'experiment_{variant}.yaml'))
         ours = experiment_config.params(variant)
         diff = {k for k in paper if paper[k] != ours[k]}
-        assert set(ours) == set(paper)
+        assert set(ours) == set(paper) and set(overrides) == diff  # overrides only
         assert diff == {f'{g}_{n}' for g in ('alpha', 'beta')
                         for n in ('module_input', 'module_output', 'tracking_input',
                                   'tracking_output')}
