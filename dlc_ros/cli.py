@@ -17,11 +17,3 @@ def parse(parser: argparse.ArgumentParser, argv=None):
     """Parse the executable's own arguments; return (namespace, ros_args)."""
     own, ros_args = split_ros_args(argv)
     return parser.parse_args(own), ros_args
-
-
-def not_implemented(name, description, argv=None):
-    """Answer --help, otherwise exit 2 saying the executable is not there yet."""
-    parser = argparse.ArgumentParser(prog=name, description=description)
-    parse(parser, argv)
-    print(f'{name}: not implemented yet', file=sys.stderr)
-    return 2

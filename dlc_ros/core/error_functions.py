@@ -44,30 +44,17 @@ def saturation(dx, a):
     return np.sin((0.5 * np.pi / a) * np.minimum(np.maximum(dx, -a), a))
 
 
-def saturation_derivative(dx, a):
-    """Return d sat / d dx (elementwise); zero outside |dx| < a."""
-    dx = np.asarray(dx, dtype=float)
-    return np.where(np.abs(dx) < a, (0.5 * np.pi / a) * np.cos(0.5 * np.pi * dx / a), 0.0)
-
-
 def sign(dx):
     """Return sgn(dx) of eq16a / eq1a (0 at 0)."""
     return np.sign(np.asarray(dx, dtype=float))
-
-
-def region_error_and_potential(dx, b, N):
-    """Return (region error eq17 (shape of dx), potential eq11 (summed over the last axis))."""
-    dx = np.asarray(dx, dtype=float)
-    t = np.maximum(0.0, dx * dx / (b * b) - 1.0)
-    tn1 = t ** (N - 1)
-    return tn1 * dx, (tn1 * t).sum(axis=-1) / (2.0 * N)
 
 
 def region_terms_of_floats(values, b, N, a=None):
     """
     Return (xi list, P, sat list) of eq17, eq11, eq19 for a short list of floats.
 
-    Same arithmetic as region_error_and_potential / saturation with scalar
+    The region error of eq17, the potential of eq11 (as region_potential)
+    and the saturation of eq19 (as saturation) with scalar
     b and a, in plain floats: cheaper than numpy for the p = 3 vectors of
     one control step.  sat list is None when a is None.
     """

@@ -150,17 +150,6 @@ class ColumnNetworks:
         """Return the estimated Jacobian J(q) (p, m) (eq0000)."""
         return self.forward(q).jacobian
 
-    def module_jacobians(self, cache):
-        """
-        Return the module Jacobians J_l (n-2, p, m) of eq1.
-
-        Column k of J_l is Wo_lk z_lk, so J_l qdot = sum_k Wo_lk Phi_lk.
-        """
-        if not self.Wo:
-            return np.zeros((0, self.task_dim, self.num_joints))
-        return np.stack([(Wo @ cache.z[i + 1][:, :, None])[:, :, 0].T
-                         for i, Wo in enumerate(self.Wo)])
-
     def module_velocities(self, cache, qdot):
         """Return sum_k Wo_lk Phi_lk (n-2, p) for each module (eq1, network term)."""
         qdot = np.asarray(qdot, dtype=float)

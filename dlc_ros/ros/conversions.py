@@ -102,13 +102,6 @@ def labelled_array(labels, values):
     return msg
 
 
-def command_array(values):
-    """Return a plain Float64MultiArray of joint velocities (UR order)."""
-    msg = Float64MultiArray()
-    msg.data = [float(v) for v in values]
-    return msg
-
-
 @dataclass
 class TrajectoryArrays:
     """A MultiDOFJointTrajectory as plain arrays (see ``validate_trajectory``)."""

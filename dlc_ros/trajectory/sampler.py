@@ -70,11 +70,6 @@ class PiecewiseTrajectory:
         """Return the time of the last point, s."""
         return float(self.times[-1])
 
-    @property
-    def final_position(self):
-        """Return the position held after the last point (3,)."""
-        return self.positions[-1].copy()
-
     def sample(self, t):
         """
         Return (x_d (3,), xdot_d (3,)) at time ``t`` (s from the start).

@@ -3,7 +3,7 @@ A2: adaptive Jacobian control with known kinematic structure (kinematic level).
 
 Cheah, Liu & Slotine (2006), "Adaptive Jacobian tracking control of robots
 with uncertainties in kinematic, dynamic and actuator models", reduced to
-the kinematic level used by Matsuno & Cheah (eq00):
+the kinematic level used by the paper (eq00):
 
 .. math::
 

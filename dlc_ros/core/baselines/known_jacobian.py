@@ -7,7 +7,7 @@ with the TRUE position Jacobian J(q) (p, m) supplied by a callable: the
 simulator's ground truth (``/sim/jacobian``, :meth:`ArmSim.jacobian`) or
 a robot description's ``position_jacobian``.  With J exact the
 closed loop is the linear error dynamics dx' = -k_p dx (Remark after
-Theorem 1 of Matsuno & Cheah: the first two terms of eq16 with J known).
+Theorem 1 of the paper: the first two terms of eq16 with J known).
 Nothing is learned.  J^+ is the core's damped pseudo-inverse.
 """
 

@@ -12,7 +12,7 @@ with unknown Jacobian" (Automatica): each column is linear in its weights,
 
 with fixed features phi (h,) = [sigma(V q + c), 1] (V, c random and seeded:
 a one-hidden-layer network whose inner layer is frozen), W_k (p, h) and the
-control law of Matsuno & Cheah eq16a:
+control law of the paper, eq16a:
 :math:`\dot q = \hat J^\dagger \dot x_d - k_p \hat J^T \Delta x - k_s
 \hat J^\dagger \mathrm{sgn}(\Delta x)`.
 
