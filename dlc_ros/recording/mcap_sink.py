@@ -9,10 +9,15 @@ queue blocks at ``max_queue`` entries and the open chunk is at most
 ``chunk_size`` bytes before it is compressed and written.
 
 Crash safety: every ``flush_period`` seconds the open chunk is closed and the
-file flushed, so after a SIGKILL the file holds complete chunks up to the
-last flush followed by at most one partial record;
+file flushed, so after a SIGKILL, or a write error such as a full disk, the
+file holds complete chunks up to the last flush followed by at most one
+partial record;
 :func:`dlc_ros.recording.reader.read_recording` reads such a file with the
-non-seeking stream reader and stops at the truncated tail.
+non-seeking stream reader and stops at the truncated tail.  A write error
+stops the writer thread: :attr:`McapSink.error` tells it, ``on_error(exc)``
+(once, from the writer thread) lets the owner react, later messages are
+dropped (:meth:`put` returns False) and :meth:`close` leaves the file as it
+is on disk instead of writing a summary it cannot write.
 """
 
 import queue
@@ -32,7 +37,7 @@ class McapSink:
     """One MCAP file being written: schemas, channels, messages and metadata."""
 
     def __init__(self, path, compression='zstd', chunk_size=1 << 20, flush_period=1.0,
-                 max_queue=100_000):
+                 max_queue=100_000, on_error=None):
         if compression not in COMPRESSION:
             raise ValueError(f'compression {compression!r} not one of {sorted(COMPRESSION)}')
         if chunk_size < 1024 or flush_period <= 0.0 or max_queue < 1:
@@ -51,6 +56,7 @@ class McapSink:
         self._flush_period = flush_period
         self._closed = False
         self._error = None
+        self._on_error = on_error
         self._thread = threading.Thread(target=self._run, name='mcap-writer', daemon=True)
         self._thread.start()
 
@@ -73,11 +79,19 @@ class McapSink:
             self.written.setdefault(topic, 0)
         return channel_id
 
+    @property
+    def error(self):
+        """Return the exception that stopped the writer, or None."""
+        return self._error
+
     def put(self, channel_id, log_time, publish_time, data):
-        """Queue one serialized message (blocks only when the queue is full)."""
-        if self._closed or self._error is not None:
-            raise RuntimeError(f'McapSink for {self.path} is closed or failed: {self._error}')
+        """Queue one serialized message; return False (dropped) once writing failed."""
+        if self._error is not None:
+            return False
+        if self._closed:
+            raise RuntimeError(f'McapSink for {self.path} is closed')
         self._queue.put((channel_id, log_time, publish_time, data))
+        return True
 
     def add_metadata(self, name, values):
         """Write a metadata record (str -> str), e.g. 'dlc_ros' lap timing."""
@@ -109,19 +123,35 @@ class McapSink:
                     with self._lock:
                         self._writer.flush()
                     next_flush = time.monotonic() + self._flush_period
-        except Exception as exc:  # noqa: BLE001 - reported by close()
+        except Exception as exc:  # noqa: BLE001 - reported by error, on_error and close()
             self._error = exc
+            self._drain()
+            if self._on_error is not None:
+                self._on_error(exc)
+
+    def _drain(self):
+        """Empty the queue after a failure (no put() blocks on a full queue)."""
+        try:
+            while True:
+                self._queue.get_nowait()
+        except queue.Empty:
+            pass
 
     def close(self):
         """Write every queued message, the summary and statistics; return counts per topic."""
         if self._closed:
             return dict(self.written)
         self._closed = True
-        self._queue.put(_STOP)
+        if self._error is None:
+            self._queue.put(_STOP)
         self._thread.join()
         with self._lock:
-            self._writer.finish()
-            self._file.close()
+            if self._error is None:
+                self._writer.finish()
+            try:
+                self._file.close()
+            except OSError:  # the buffered rest cannot be written either: left out
+                pass
         if self._error is not None:
             raise RuntimeError(f'writing {self.path} failed: {self._error}') from self._error
         return dict(self.written)

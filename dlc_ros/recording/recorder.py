@@ -68,11 +68,13 @@ class Recorder:
         self._timer = None
         self._recording = False
         self._group = ReentrantCallbackGroup()
+        #: the write error that stopped the recording (a full disk), or None
+        self.failure = None
 
     # -- life cycle ---------------------------------------------------------
     def start(self):
         """Open the file, write the metadata and start discovering topics."""
-        self._sink = McapSink(self.output, **self._sink_args)
+        self._sink = McapSink(self.output, on_error=self._failed, **self._sink_args)
         for name, values in self._metadata.items():
             self._sink.add_metadata(name, values)
         self._recording = True
@@ -81,6 +83,12 @@ class Recorder:
             self._discovery_period, self.discover,
             callback_group=MutuallyExclusiveCallbackGroup())
         return self
+
+    def _failed(self, exc):
+        """Writer thread: writing failed; stop taking messages (the owner polls failure)."""
+        with self._lock:
+            self._recording = False
+        self.failure = exc
 
     def add_metadata(self, name, values):
         """Write a metadata record now (e.g. the lap timing once it is known)."""
@@ -95,7 +103,12 @@ class Recorder:
             self._timer = None
         for sub in self._subs.values():
             self._destroy(self._node.destroy_subscription, sub)
-        written = self._sink.close() if self._sink is not None else {}
+        try:
+            written = self._sink.close() if self._sink is not None else {}
+        except RuntimeError:
+            if self.failure is None:
+                raise
+            written = dict(self._sink.written)  # what reached the writer before the error
         return {topic: TopicCount(self._types[topic], self._received.get(topic, 0),
                                   written.get(topic, 0))
                 for topic in self._types}

@@ -8,7 +8,9 @@ Record topics to MCAP (executable ``recorder``).
 
 Without ``--topics`` every topic discovered is recorded, also ones that
 appear later.  SIGINT/SIGTERM finish the file (summary, statistics) and print
-the per-topic counts (received == written).  ``--metadata`` pairs go into a
+the per-topic counts (received == written).  A write error (a full disk)
+ends the recording: one ERROR, the file stays readable up to the last flush,
+exit code 1.  ``--metadata`` pairs go into a
 metadata record named ``dlc_ros``.
 """
 
@@ -91,6 +93,16 @@ def check_result(output, counts, skipped, stream=None):
     return 0
 
 
+def stop_on_failure(node, recorder, output):
+    """Timer: after a write error (a full disk) log one ERROR and end the node."""
+    if recorder.failure is None or not node.context.ok():
+        return
+    node.get_logger().error(
+        f'recording stopped: cannot write {output}: {recorder.failure}; the file is '
+        'readable up to the last flush (dlc_ros.recording.reader); exiting with code 1')
+    node.context.try_shutdown()
+
+
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros recorder``."""
     args, ros_args = parse(build_parser(), argv)
@@ -111,6 +123,7 @@ def main(argv=None):
     try:
         recorder.start()
         node.get_logger().info(f'recording to {args.output}')
+        node.create_timer(0.2, lambda: stop_on_failure(node, recorder, args.output))
         spin_until_shutdown(executor)
     except (OSError, ValueError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
@@ -120,6 +133,8 @@ def main(argv=None):
             counts = recorder.stop()
             print_counts(args.output, counts)
             code = max(code, check_result(args.output, counts, recorder.skipped()))
+        if recorder.failure is not None:
+            code = 1
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
