@@ -27,6 +27,11 @@ Modes:
   node advances anyway (diagnostics WARN), except before the first command
   (``lockstep_wait_for_first_command``), when it re-publishes the initial
   state every 0.1 s so a late controller finds it.  Same commands in, same states out.
+  With ``lockstep_start_subscribers`` = N > 0 the initial state is published
+  only once the state topics have N matched subscriptions and the command
+  topic a matched publisher; commands before that are ignored, and the state
+  is re-sent only after ``lockstep_timeout``; with ``lockstep_end_time`` > 0
+  the node stops advancing there (issue 17: a deterministic start and end).
 
 Commands follow forward_velocity_controller: a message with the wrong
 length or a non-finite value is dropped whole (throttled WARN log and
@@ -110,14 +115,18 @@ class SimNode(Node):
         self._got_command = False
         self._last_command_step = 0
         self._timed_out = False
-        self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command,
-                                 topics.profile(COMMAND_TOPIC.qos),
-                                 callback_group=self._group)
+        self._sub_cmd = self.create_subscription(Float64MultiArray, COMMAND_TOPIC,
+                                                 self._on_command,
+                                                 topics.profile(COMMAND_TOPIC.qos),
+                                                 callback_group=self._group)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=self._group)
         self._diag_wall = (time.monotonic(), 0)
         self.create_timer(self.p['diagnostics_period'], self._publish_diagnostics,
                           callback_group=self._group)
-        self._publish_state()
+        # lockstep with lockstep_start_subscribers: the first state waits for the matches
+        self._started = not (self.lockstep and self.p['lockstep_start_subscribers'] > 0)
+        if self._started:
+            self._publish_state()
         if self.lockstep:
             tick = min(self.p['lockstep_timeout'] / 2.0, REPUBLISH_PERIOD / 2.0)
             self.create_timer(tick, self._on_lockstep_watchdog, callback_group=self._group)
@@ -163,6 +172,8 @@ class SimNode(Node):
 
     # -------------------------------------------------------------- commands
     def _on_command(self, msg):
+        if not self._started or self._finished():
+            return  # not an answer to any state of ours (a watchdog zero, a stray publisher)
         cmd, reason = sm.parse_command(msg, self.sim.num_joints)
         if cmd is None:
             self._counts['dropped'] += 1
@@ -194,15 +205,36 @@ class SimNode(Node):
                                   f'{self._last_clamp}', throttle_duration_sec=1.0)
 
     def _on_lockstep_watchdog(self):
+        if not self._started:
+            self._started = self._subscribers_matched()
+            if self._started:
+                self._publish_state()
+            return
+        if self._finished():
+            return
         idle = time.monotonic() - self._last_publish_wall
         if not self._got_command and self.p['lockstep_wait_for_first_command']:
-            if idle >= min(self.p['lockstep_timeout'], REPUBLISH_PERIOD):
+            # matched readers got the state (reliable): a re-send would only repeat it
+            gated = self.p['lockstep_start_subscribers'] > 0
+            if idle >= (self.p['lockstep_timeout'] if gated
+                        else min(self.p['lockstep_timeout'], REPUBLISH_PERIOD)):
                 self._publish_state()
             return
         if idle < self.p['lockstep_timeout']:
             return
         self._counts['lockstep_timeouts'] += 1
         self._advance()
+
+    def _finished(self):
+        end = self.p['lockstep_end_time']
+        return (self.lockstep and end > 0.0
+                and self.sim.step_count * self._period_ns >= round(end * 1e9))
+
+    def _subscribers_matched(self):
+        want = self.p['lockstep_start_subscribers']
+        return (self._pub_js.get_subscription_count() >= want
+                and self._pub_pose.get_subscription_count() >= want
+                and self._sub_cmd.get_publisher_count() >= 1)
 
     def _on_realtime_tick(self):
         if self._rt_origin is None:

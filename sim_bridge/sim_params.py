@@ -46,6 +46,16 @@ SIM_PARAMS = (
       'lockstep: before the first command, re-publish the initial state on '
       'timeout instead of advancing (so start-up order does not matter)',
       None, None, False),
+    P('lockstep_start_subscribers', 'integer', 0,
+      'lockstep: publish the initial state only once /joint_states and the pose '
+      'each have this many matched subscriptions and the command topic a matched '
+      'publisher, and take no command before (0: start at once); the experiment '
+      'sets 2 (controller and recorder) so that no start-up race decides the first '
+      'step and nothing goes unrecorded', 0, 100, True),
+    P('lockstep_end_time', 'double', 0.0,
+      'lockstep: stop advancing at this simulated time (s; 0: never); the state at '
+      'it is the last one published, later commands are ignored, so a run has a '
+      'fixed number of steps whenever it is stopped', 0.0, 1e6, True),
     P('command_timeout_enabled', 'bool', True,
       'zero the velocity command when no valid command arrived for '
       'command_timeout, as the UR driver stops the arm when commands stop '

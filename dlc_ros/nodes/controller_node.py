@@ -335,6 +335,10 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
     def _watchdog(self):
         now = time.monotonic()
         with self._lock:
+            if self._stamp is None:
+                # nothing received yet: this node never commanded motion, and a zero sent
+                # into the start of a lockstep simulator would step it out of turn
+                return
             js_age, pose_age = now - self._last_js_wall, now - self._last_pose_wall
             if js_age > self.p['joint_state_timeout']:
                 reason = f'no joint state for {js_age:.2f} s'

@@ -35,8 +35,14 @@ TRAJECTORY_SUB_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
 DURABILITIES = ('volatile', 'transient_local')
 #: Joint states and the measured pose.
 SENSOR_QOS = qos_profile_sensor_data
+#: History of the reliable publishers (controller outputs, simulator states): a reliable
+#: KEEP_LAST writer drops what a slow reader has not acknowledged beyond this depth, so
+#: with 10 a recorder on a loaded machine lost messages (issue 17: two lockstep runs
+#: recorded 19749 vs 19750 learning states).  Depth is not part of QoS matching, and a
+#: KEEP_LAST writer never blocks.
+OUTPUT_DEPTH = 1000
 #: Commands and controller outputs (reliable, volatile, like ros2_control).
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+COMMAND_QOS = QoSProfile(depth=OUTPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
 

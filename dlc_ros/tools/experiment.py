@@ -67,6 +67,8 @@ MOVE = 5.0  # s, initial position -> c + r1
 # s, home -> initial position: 0.79 m through joint space the network was not trained on;
 # over 5 s (0.3 m/s peak) region control could leave its bound and trip the command guard
 START_MOVE = 10.0
+#: s of wall time, the simulator's lockstep_timeout and the controller's watchdog in lockstep
+LOCKSTEP_WATCHDOG = 10.0
 
 
 def config_paths(variant):
@@ -144,18 +146,43 @@ def session_spec(args, variant, weights, plan, num_modules):
     if args.no_learning:
         ctrl += ['-p', 'learning_enabled:=false']
     ctrl += cond_ctrl
+    end = START + plan.duration + TAIL
+    sim = [arg for path in [config_file('sim.yaml')] + robot_files
+           for arg in ('--params-file', path)] + ['-p', f'mode:={args.mode}', *cond_sim]
+    if args.mode == 'lockstep':
+        sim += lockstep_sim_args(end)
+        ctrl += [a for name in ('joint_state_timeout', 'pose_timeout')
+                 for a in ('-p', f'{name}:={LOCKSTEP_WATCHDOG!r}')]
     return dict(
         name=variant, run_dir=run_dir, log_dir=os.path.join(run_dir, 'logs'), mcap=mcap,
-        plan=plan, start=START, end=START + plan.duration + TAIL, lap_start=lap_start,
-        controller_ros_args=ctrl,
-        sim_ros_args=[arg for path in [config_file('sim.yaml')] + robot_files
-                      for arg in ('--params-file', path)] + ['-p', f'mode:={args.mode}',
-                                                             *cond_sim],
+        plan=plan, start=START, end=end, lap_start=lap_start,
+        controller_ros_args=ctrl, sim_ros_args=sim,
         sim_events=events,
         topics=contract_topics(num_modules),
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
                        '--metadata', *[f'{k}={v}' for k, v in meta.items()]],
-        timeout=30.0, startup_timeout=60.0)
+        timeout=30.0, startup_timeout=60.0,
+        sim_prefix=netns_prefix(getattr(args, 'sim_netns', None)))
+
+
+def lockstep_sim_args(end):
+    """
+    Return the simulator arguments of a deterministic lockstep run ending at ``end`` (s).
+
+    Start when the controller and the recorder are matched (no start-up race),
+    stop advancing at ``end`` (a fixed number of steps, however late the stop
+    comes), and wall-clock timeouts long enough never to fire on a loaded
+    machine (each firing would insert a step out of turn; the session itself
+    stops a run stalled for 30 s).
+    """
+    return ['-p', 'lockstep_start_subscribers:=2',
+            '-p', f'lockstep_timeout:={LOCKSTEP_WATCHDOG!r}',
+            '-p', f'lockstep_end_time:={float(end)!r}']
+
+
+def netns_prefix(netns):
+    """Return the command prefix that runs a child in network namespace ``netns`` (or none)."""
+    return ['ip', 'netns', 'exec', netns] if netns else []
 
 
 def run_variant(args, variant, weights, plan, num_modules, log):
@@ -195,6 +222,9 @@ def build_parser():
     p.add_argument('--condition', choices=conditions.NAMES, default='ideal',
                    help='sensing condition (dlc_ros.bench.conditions, docs/sensing.md): '
                         'ideal (default), camera, tool, camera+tool')
+    p.add_argument('--sim-netns', metavar='NS',
+                   help='run the simulator in network namespace NS (ip netns exec; needs root): '
+                        'the two-host set-up of scripts/two_hosts.sh')
     p.add_argument('--config', metavar='YAML', help='extra controller params file applied '
                    'after config/experiment_<variant>.yaml')
     p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='plan',
