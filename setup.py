@@ -28,7 +28,7 @@ setup(
         ('share/ament_index/resource_index/packages',
          ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.xml')),
         ('share/' + package_name + '/docs', glob('docs/*.md') + ['docs/foxglove_layout.json']),
     ],
     # The ROS 2 Python packages (rclpy, message packages) come from the ROS

@@ -133,8 +133,9 @@ class Collector:
 class NodeProcess:
     """An executable of the package run as a child process."""
 
-    def __init__(self, module, args=(), ros_args=(), env=None, log_path=None):
-        cmd = [sys.executable, '-m', module, *args]
+    def __init__(self, module, args=(), ros_args=(), env=None, log_path=None, prefix=()):
+        # prefix: e.g. ip netns exec NS (it execs: the pid and the signals are the node's)
+        cmd = [*prefix, sys.executable, '-m', module, *args]
         if ros_args:
             cmd += ['--ros-args', *ros_args]
         self.cmd = cmd

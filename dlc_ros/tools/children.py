@@ -44,9 +44,10 @@ def tail(path, lines=8):
 class Child:
     """One ``python -m module args... --ros-args ros_args...`` process with a log file."""
 
-    def __init__(self, name, module, args=(), ros_args=(), log_dir='.'):
+    def __init__(self, name, module, args=(), ros_args=(), log_dir='.', prefix=()):
         self.name = name
-        self.cmd = [sys.executable, '-m', module, *args]
+        # prefix: e.g. ip netns exec NS (it execs, so the pid and signals are the node's)
+        self.cmd = [*prefix, sys.executable, '-m', module, *args]
         if ros_args:
             self.cmd += ['--ros-args', *ros_args]
         self.log_path = os.path.join(log_dir, f'{name}.log')
@@ -93,9 +94,9 @@ class Children:
         self.env = child_env()
         self.items = {}
 
-    def start(self, name, module, args=(), ros_args=()):
-        """Start a child called ``name``; return it."""
-        child = Child(name, module, args, ros_args, self.log_dir)
+    def start(self, name, module, args=(), ros_args=(), prefix=()):
+        """Start a child called ``name`` (command ``prefix`` first, if any); return it."""
+        child = Child(name, module, args, ros_args, self.log_dir, prefix)
         child.start(self.env)
         self.items[name] = child
         return child

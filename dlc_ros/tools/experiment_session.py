@@ -154,7 +154,8 @@ def run_session(spec, log=print):
                    'the controller and the recorder to subscribe the trajectory', children)
         # after the match: the controller's subscription is volatile (docs/interface.md)
         monitor.publish_plan(spec['plan'], spec['start'])
-        children.start('sim', 'sim_bridge.sim_node', (), spec['sim_ros_args'])
+        children.start('sim', 'sim_bridge.sim_node', (), spec['sim_ros_args'],
+                       spec.get('sim_prefix', ()))
         wait_until(lambda: all(monitor.has_real_publisher(t) for t in topics), up,
                    'the simulator and the controller to publish every topic', children)
         monitor.retire_placeholders()
