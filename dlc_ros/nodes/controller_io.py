@@ -21,7 +21,7 @@ from dlc_ros.contract import (COMMANDS, DESIRED, DIAGNOSTICS, estimated_error, J
                               Status, TRACKING_ERROR, TRAJECTORY)
 from dlc_ros.nodes.controller_markers import ControllerMarkers
 from dlc_ros.ros import conversions as cv
-from dlc_ros.ros.qos import (COMMAND_QOS, incompatible_qos_callbacks, SENSOR_QOS,
+from dlc_ros.ros.qos import (incompatible_qos_callbacks, OUTPUT_QOS, SENSOR_QOS,
                              trajectory_sub_qos)
 
 FRAME = 'base'
@@ -50,16 +50,16 @@ class ControllerIO:
         self._error_msg = cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
         self._est_msgs = [cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
                           for _ in range(num_modules)]
-        self.cmd = node.create_publisher(Float64MultiArray, COMMANDS, COMMAND_QOS)
-        self.desired = node.create_publisher(PointStamped, DESIRED, COMMAND_QOS)
-        self.error = node.create_publisher(Vector3Stamped, TRACKING_ERROR, COMMAND_QOS)
+        self.cmd = node.create_publisher(Float64MultiArray, COMMANDS, OUTPUT_QOS)
+        self.desired = node.create_publisher(PointStamped, DESIRED, OUTPUT_QOS)
+        self.error = node.create_publisher(Vector3Stamped, TRACKING_ERROR, OUTPUT_QOS)
         self.estimated = [node.create_publisher(Vector3Stamped, estimated_error(i + 1),
-                                                COMMAND_QOS) for i in range(num_modules)]
-        self.state = node.create_publisher(Float64MultiArray, LEARNING_STATE, COMMAND_QOS)
+                                                OUTPUT_QOS) for i in range(num_modules)]
+        self.state = node.create_publisher(Float64MultiArray, LEARNING_STATE, OUTPUT_QOS)
         self.state_stamped = node.create_publisher(JointState, LEARNING_STATE_STAMPED,
-                                                   COMMAND_QOS)
+                                                   OUTPUT_QOS)
         self.markers = ControllerMarkers(node)
-        self.diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS, COMMAND_QOS)
+        self.diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS, OUTPUT_QOS)
         self._subscribe(JointState, JOINT_STATES, node.on_joint_state, SENSOR_QOS)
         self._subscribe(PoseStamped, POSE, node.on_pose, SENSOR_QOS)
         self.trajectory_qos = trajectory_sub_qos(node.p['trajectory_durability'])

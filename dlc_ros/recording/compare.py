@@ -25,7 +25,8 @@ DETERMINISTIC_TOPICS = ('/joint_states', '/tcp_pose_broadcaster/pose', '/clock',
                         '/forward_velocity_controller/commands',
                         '/dlc_controller/desired_position', '/dlc_controller/tracking_error',
                         '/dlc_controller/estimated_error/l1', '/dlc_controller/estimated_error/l2',
-                        '/dlc_controller/learning_state', '/dlc_controller/trajectory')
+                        '/dlc_controller/learning_state',
+                        '/dlc_controller/learning_state_stamped', '/dlc_controller/trajectory')
 
 
 def payloads(path, topics):

@@ -42,8 +42,12 @@ SENSOR_QOS = qos_profile_sensor_data
 #: KEEP_LAST writer never blocks.
 OUTPUT_DEPTH = 1000
 #: Commands and controller outputs (reliable, volatile, like ros2_control).
-COMMAND_QOS = QoSProfile(depth=OUTPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
+#: The controller's per-step outputs and its commands, publisher side: COMMAND_QOS with
+#: the deep history (markers, large messages at a low rate, keep COMMAND_QOS).
+OUTPUT_QOS = QoSProfile(depth=OUTPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
 
 
 def trajectory_sub_qos(durability='volatile'):
