@@ -5,7 +5,8 @@ Every topic the nodes, the recorder, the experiment and the report use is a
 :class:`Topic` here: its name (the Topic *is* the name string), its message
 type (``pkg/msg/Type``, resolved to a class by :mod:`dlc_ros.ros.topics`)
 and the QoS class of its publishers and subscriptions (``'command'``,
-``'sensor'``, ``'trajectory_pub'``, ``'trajectory_sub'``; the profiles are in
+``'output'`` (per-step streams: a deep publisher history), ``'sensor'``,
+``'trajectory_pub'``, ``'trajectory_sub'``; the profiles are in
 :mod:`dlc_ros.ros.qos`).  Plain Python: the report and the core read it
 without ROS.  docs/interface.md documents the contract for users.
 
@@ -50,14 +51,14 @@ class Topic(str):
 
 # ------------------------------------------------------------ simulator side
 #: Joint states (the arm's joint order), published every control period.
-JOINT_STATES = Topic('/joint_states', 'sensor_msgs/msg/JointState', 'command', 'sensor')
+JOINT_STATES = Topic('/joint_states', 'sensor_msgs/msg/JointState', 'output', 'sensor')
 #: Measured tool pose in frame ``base`` (the UR driver's tcp_pose_broadcaster).
-POSE = Topic('/tcp_pose_broadcaster/pose', 'geometry_msgs/msg/PoseStamped', 'command',
+POSE = Topic('/tcp_pose_broadcaster/pose', 'geometry_msgs/msg/PoseStamped', 'output',
              'sensor')
 #: Simulated time.
-CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', 'command')
+CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', 'output', 'command')
 #: Ground-truth 3 x n position Jacobian, row-major (evaluation only: known_jacobian).
-SIM_JACOBIAN = Topic('/sim/jacobian', 'std_msgs/msg/Float64MultiArray', 'command', 'sensor')
+SIM_JACOBIAN = Topic('/sim/jacobian', 'std_msgs/msg/Float64MultiArray', 'output', 'sensor')
 #: Diagnostics of every node.
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'command')
 #: Visualisation of the arm (links from the description's FK), tool trail, true-J ellipsoid.
@@ -67,21 +68,22 @@ SIM_MARKERS = Topic('/sim/markers', 'visualization_msgs/msg/MarkerArray', 'comma
 #: Joint velocity command (n values, the arm's joint order), as ros2_control's
 #: forward_velocity_controller takes it.
 COMMANDS = Topic('/forward_velocity_controller/commands', 'std_msgs/msg/Float64MultiArray',
-                 'command')
+                 'output', 'command')
 #: Desired tool trajectory (input of the controller).
 TRAJECTORY = Topic('/dlc_controller/trajectory', 'trajectory_msgs/msg/MultiDOFJointTrajectory',
                    'trajectory_pub', 'trajectory_sub')
 #: Desired position x_d at each step.
-DESIRED = Topic('/dlc_controller/desired_position', 'geometry_msgs/msg/PointStamped', 'command')
+DESIRED = Topic('/dlc_controller/desired_position', 'geometry_msgs/msg/PointStamped', 'output',
+                'command')
 #: Tracking error x - x_d at each step.
 TRACKING_ERROR = Topic('/dlc_controller/tracking_error', 'geometry_msgs/msg/Vector3Stamped',
-                       'command')
+                       'output', 'command')
 #: Learning state (labelled values: weight norms, k_p, condition number ...).
 LEARNING_STATE = Topic('/dlc_controller/learning_state', 'std_msgs/msg/Float64MultiArray',
-                       'command')
+                       'output', 'command')
 #: The same values stamped, with named fields (JointState: name[] and position[]).
 LEARNING_STATE_STAMPED = Topic('/dlc_controller/learning_state_stamped',
-                               'sensor_msgs/msg/JointState', 'command')
+                               'sensor_msgs/msg/JointState', 'output', 'command')
 #: Visualisation: desired path and point, learned J_hat ellipsoid.
 CONTROLLER_MARKERS = Topic('/dlc_controller/markers', 'visualization_msgs/msg/MarkerArray',
                            'command')
@@ -93,7 +95,7 @@ ESTIMATED_ERROR_RE = re.compile(r'^/dlc_controller/estimated_error/l(\d+)$')
 def estimated_error(index):
     """Return the estimated-error topic of module ``index`` (1-based)."""
     return Topic(f'{ESTIMATED_ERROR_PREFIX}l{int(index)}', 'geometry_msgs/msg/Vector3Stamped',
-                 'command')
+                 'output', 'command')
 
 
 #: Topics the simulator publishes.

@@ -117,7 +117,7 @@ class SimNode(Node):
         self._timed_out = False
         self._sub_cmd = self.create_subscription(Float64MultiArray, COMMAND_TOPIC,
                                                  self._on_command,
-                                                 topics.profile(COMMAND_TOPIC.qos),
+                                                 topics.profile(COMMAND_TOPIC.sub_qos),
                                                  callback_group=self._group)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=self._group)
         self._diag_wall = (time.monotonic(), 0)

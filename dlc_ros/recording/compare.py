@@ -16,17 +16,17 @@ identical.
 import argparse
 import sys
 
+from dlc_ros import contract
 from dlc_ros.recording.msgdefs import cdr_header_stamp_ns, starts_with_header
 from dlc_ros.recording.reader import iter_messages, NotMcapError, Recording
 
-#: What two lockstep runs of the experiment must share: every contract topic but
-#: /diagnostics (wall-clock figures such as the real-time factor).
-DETERMINISTIC_TOPICS = ('/joint_states', '/tcp_pose_broadcaster/pose', '/clock', '/sim/jacobian',
-                        '/forward_velocity_controller/commands',
-                        '/dlc_controller/desired_position', '/dlc_controller/tracking_error',
-                        '/dlc_controller/estimated_error/l1', '/dlc_controller/estimated_error/l2',
-                        '/dlc_controller/learning_state',
-                        '/dlc_controller/learning_state_stamped', '/dlc_controller/trajectory')
+#: What two lockstep runs of the experiment must share: every contract topic of a
+#: two-module network but /diagnostics (wall-clock figures such as the real-time factor)
+#: and the markers (large, for the eye).
+DETERMINISTIC_TOPICS = tuple(
+    t for t in (*contract.SIM_TOPICS, *contract.CONTROLLER_TOPICS, contract.estimated_error(1),
+                contract.estimated_error(2), contract.TRAJECTORY)
+    if t not in (contract.DIAGNOSTICS, contract.SIM_MARKERS, contract.CONTROLLER_MARKERS))
 
 
 def payloads(path, topics):

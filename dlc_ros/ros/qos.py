@@ -44,8 +44,9 @@ OUTPUT_DEPTH = 1000
 #: Commands and controller outputs (reliable, volatile, like ros2_control).
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
-#: The controller's per-step outputs and its commands, publisher side: COMMAND_QOS with
-#: the deep history (markers, large messages at a low rate, keep COMMAND_QOS).
+#: Per-step streams, publisher side (the simulator's states, the controller's commands and
+#: outputs; contract QoS class 'output'): COMMAND_QOS with the deep history (markers,
+#: large messages at a low rate, keep COMMAND_QOS).
 OUTPUT_QOS = QoSProfile(depth=OUTPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 

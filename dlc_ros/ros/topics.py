@@ -10,7 +10,7 @@ import importlib
 from dlc_ros.ros import qos as _qos
 
 #: QoS class of the contract -> name of the profile in dlc_ros.ros.qos.
-_PROFILES = {'command': 'COMMAND_QOS', 'sensor': 'SENSOR_QOS',
+_PROFILES = {'command': 'COMMAND_QOS', 'output': 'OUTPUT_QOS', 'sensor': 'SENSOR_QOS',
              'trajectory_pub': 'TRAJECTORY_PUB_QOS', 'trajectory_sub': 'TRAJECTORY_SUB_QOS'}
 
 
