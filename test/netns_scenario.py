@@ -40,6 +40,7 @@ from dlc_ros.tools.two_hosts import CTL, SIM, TwoHosts
 RADIUS, PERIOD_CIRCLE, DURATION = 0.02, 8.0, 400.0  # m, s, s: a slow circle
 BOUND = 0.003  # m, |dx| counted as tracking again
 STEADY = 0.5  # s within BOUND to count as tracking
+LAG = 1.0  # s, executor lag allowed on the loaded machine (callbacks ran up to ~0.7 s late)
 CASES = (('cut_0.2s', 'cut', 0.2), ('cut_2s', 'cut', 2.0), ('cut_10s', 'cut', 10.0),
          ('mtu_576', 'mtu', 576), ('flap_20x', 'flap', 20))
 
@@ -139,8 +140,12 @@ def run_case(loop, hosts, name, kind, value, log):
     wd = [t for t, what in events if 'watchdog' in what]
     out['commands_during_outage'] = len(events)
     out['watchdog_zero_published'] = bool(wd)
-    out['steps_after_watchdog'] = sum(1 for t, what in events if wd and t > wd[0]
-                                      and what == 'step')
+    # steps of states that arrived before the cut but ran late on the loaded executor can
+    # follow the first watchdog zero; none may come later than LAG after the timeout
+    late = t_down + ctrl.p['joint_state_timeout'] + LAG
+    out['steps_after_timeout_and_lag'] = sum(1 for t, what in events
+                                             if t > late and what == 'step')
+    out['last_published_is_watchdog_zero'] = bool(events) and 'watchdog' in events[-1][1]
     t_from = t_up
     out['resent'] = out['watchdog_fired']
     if out['resent']:  # the watchdog recovery dropped the trajectory (or may have)

@@ -18,7 +18,7 @@ import os
 
 import pytest
 
-from dlc_ros.recording.compare import compare
+from dlc_ros.recording.compare import compare, payloads
 from dlc_ros.tools import experiment, two_hosts
 from dlc_ros.tools.pretrain_cli import build_weights
 
@@ -49,12 +49,27 @@ def one_host(weights, tmp_path_factory, ros_domain):
     return outs
 
 
+def _wall_clock_counters(out):
+    """Return the last /diagnostics counters that only a wall-clock timeout changes."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+    keys = ('lockstep_timeouts', 'watchdog_zeros', 'reanswered_states', 'command_timeouts')
+    found = {}
+    for _, data in payloads(_mcap(out), ['/diagnostics'])['/diagnostics']:
+        for st in deserialize_message(data, DiagnosticArray).status:
+            found.update({f'{st.name.split(":")[0]}.{kv.key}': kv.value for kv in st.values
+                          if kv.key in keys})
+    return found
+
+
 def _assert_identical(a, b):
     result = compare(_mcap(a), _mcap(b))
     for topic, (na, nb, diff) in result.items():
         print(f'{topic}: {na} / {nb}: {diff or "identical"}')
     assert result['/joint_states'][0] > 10000  # the whole run, 500 Hz
-    assert not {t: r for t, r in result.items() if r[2] is not None}
+    differ = {t: r for t, r in result.items() if r[2] is not None}
+    assert not differ, (f'{differ}; wall-clock counters {_wall_clock_counters(a)} vs '
+                        f'{_wall_clock_counters(b)}')
 
 
 def test_two_lockstep_runs_record_identical_messages(one_host):

@@ -67,8 +67,9 @@ MOVE = 5.0  # s, initial position -> c + r1
 # s, home -> initial position: 0.79 m through joint space the network was not trained on;
 # over 5 s (0.3 m/s peak) region control could leave its bound and trip the command guard
 START_MOVE = 10.0
-#: s of wall time, the simulator's lockstep_timeout and the controller's watchdog in lockstep
-LOCKSTEP_WATCHDOG = 10.0
+#: s of wall time, the simulator's lockstep_timeout and the controller's watchdog in lockstep:
+#: below the session's 30 s stall limit, above any stall of a loaded machine seen here
+LOCKSTEP_WATCHDOG = 25.0
 
 
 def config_paths(variant):
