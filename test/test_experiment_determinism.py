@@ -78,7 +78,7 @@ def test_two_lockstep_runs_record_identical_messages(one_host):
 
 @pytest.fixture(scope='module')
 def hosts():
-    """The two namespaces (skip with the reason when they cannot be made here)."""
+    """Create the two namespaces (skip with the reason when they cannot be made here)."""
     reason = two_hosts.available('dlcdetprobe')
     if reason:
         pytest.skip(reason)
