@@ -65,8 +65,8 @@ class NetLoop(Loop):
         super().__init__(ros, sim_process=True, **kwargs)
         ctrl, zero_out, step = self.ctrl, self.ctrl._zero_out, self.ctrl.io.publish_step
 
-        def on_zero(status, reason):
-            self.published.append((time.monotonic(), reason))
+        def on_zero(status, reason=None):
+            self.published.append((time.monotonic(), f'{status} {reason}'))
             return zero_out(status, reason)
 
         def on_step(*args, **kwargs):
