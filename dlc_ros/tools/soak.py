@@ -145,23 +145,18 @@ def missed_cycles(mcap):
     /diagnostics); ``unanswered``: joint states minus commands of the
     controller (each state is answered by one command).
     """
-    from mcap_ros2.decoder import DecoderFactory
-    from dlc_ros.recording.reader import iter_messages, Recording
-    rec = Recording(path=str(mcap))
-    factory, decoders = DecoderFactory(), {}
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from dlc_ros.recording.reader import iter_messages
     stamps, commands, overruns, ctrl = [], 0, None, {}
     topics = (contract.JOINT_STATES, contract.COMMANDS, contract.DIAGNOSTICS)
-    for raw in iter_messages(mcap, topics=topics, recording=rec):
+    for raw in iter_messages(mcap, topics=topics):
         if raw.topic == contract.COMMANDS:
             commands += 1
             continue
-        decode = decoders.get(raw.channel_id)
-        if decode is None:
-            channel = rec.channels[raw.channel_id]
-            decode = factory.decoder_for(channel.message_encoding,
-                                         rec.schemas.get(channel.schema_id))
-            decoders[raw.channel_id] = decode
-        msg = decode(raw.data)
+        msg = deserialize_message(raw.data, JointState if raw.topic == contract.JOINT_STATES
+                                  else DiagnosticArray)
         if raw.topic == contract.JOINT_STATES:
             stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
             continue
