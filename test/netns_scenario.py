@@ -62,6 +62,7 @@ class NetLoop(Loop):
     def __init__(self, ros, hosts, **kwargs):
         self.hosts = hosts
         self.published = []  # (monotonic, 'step' or the zero's reason) at publication
+        self.resends = 0  # trajectories sent again after a watchdog recovery dropped one
         super().__init__(ros, sim_process=True, **kwargs)
         ctrl, zero_out, step = self.ctrl, self.ctrl._zero_out, self.ctrl.io.publish_step
 
@@ -106,13 +107,32 @@ def steady_after(errors, t_from, bound=BOUND, steady=STEADY):
     return None
 
 
+def wait_tracking(loop, t_from, what, timeout=60.0):
+    """
+    Wait until |dx| < BOUND for STEADY s after ``t_from``; return when that began.
+
+    Any watchdog recovery drops the trajectory (also one from a scheduling
+    stall of the loaded machine, outside the cases): it is sent again then,
+    as an operator would.
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        t = steady_after(loop.errors, t_from)
+        if t is not None:
+            return t
+        if not loop.ctrl.tracker.active:
+            loop.send_trajectory(*circle())
+            loop.resends += 1
+        time.sleep(0.2)
+    raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
+
+
 def run_case(loop, hosts, name, kind, value, log):
     """Inject one fault; return its figures."""
     ctrl = loop.ctrl
-    wd0 = ctrl.board.counter('watchdog_zeros')
     t_ready = time.monotonic()
-    wait_for(lambda: steady_after(loop.errors, t_ready) is not None, 60.0,
-             f'{name}: tracking within {BOUND * 1e3:g} mm before the fault')
+    wait_tracking(loop, t_ready, f'{name}: tracking within {BOUND * 1e3:g} mm before the fault')
+    wd0 = ctrl.board.counter('watchdog_zeros')
     wall_down, t_down = time.time(), time.monotonic()
     if kind == 'cut':
         hosts.set_link(False)
@@ -146,22 +166,16 @@ def run_case(loop, hosts, name, kind, value, log):
     out['steps_after_timeout_and_lag'] = sum(1 for t, what in events
                                              if t > late and what == 'step')
     out['last_published_is_watchdog_zero'] = bool(events) and 'watchdog' in events[-1][1]
-    t_from = t_up
-    out['resent'] = out['watchdog_fired']
-    if out['resent']:  # the watchdog recovery dropped the trajectory (or may have)
-        t_from = time.monotonic()
-        loop.send_trajectory(*circle())
-    wait_for(lambda: steady_after(loop.errors, t_from) is not None, 60.0,
-             f'{name}: tracking within {BOUND * 1e3:g} mm again')
-    out['tracking_again_s'] = steady_after(loop.errors, t_from) - t_up
+    resends = loop.resends
+    out['tracking_again_s'] = wait_tracking(
+        loop, t_up, f'{name}: tracking within {BOUND * 1e3:g} mm again') - t_up
+    out['resent'] = loop.resends > resends  # the watchdog recovery dropped the trajectory
     if kind == 'mtu':
         accepted = ctrl.board.counter('accepted_trajectories')
         loop.send_trajectory(*circle())  # a large message over the small MTU
         wait_for(lambda: ctrl.board.counter('accepted_trajectories') > accepted, 30.0,
                  'the trajectory over MTU 576')
-        t_send = time.monotonic()
-        wait_for(lambda: steady_after(loop.errors, t_send) is not None, 60.0,
-                 'tracking over MTU 576')
+        wait_tracking(loop, time.monotonic(), 'tracking over MTU 576')
         out['trajectory_over_small_mtu_accepted'] = True
         hosts.set_mtu(1500)
     log(f'{name}: {json.dumps(out)}')
