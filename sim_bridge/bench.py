@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from dlc_ros import contract
+from dlc_ros import contract, robots
 from dlc_ros.ros.domain import ros_domain
 from sim_bridge.sim_core import ArmSim
 
@@ -30,7 +30,7 @@ from sim_bridge.sim_core import ArmSim
 def core_rtf(seconds=10.0, control_period=0.002):
     """Return the bare core's real-time factor and wall time per step (s)."""
     sim = ArmSim(control_period=control_period)
-    sim.set_velocity_command(np.full(6, 0.3))
+    sim.set_velocity_command(np.full(sim.num_joints, 0.3))
     t0 = time.perf_counter()
     n = sim.step_for(seconds)
     wall = time.perf_counter() - t0
@@ -40,11 +40,11 @@ def core_rtf(seconds=10.0, control_period=0.002):
 def servo_lag(amplitudes=(0.2, np.pi), periods=100):
     """Return {joint: {amplitude: (t63, t95) s}} of single-joint velocity steps."""
     out = {}
-    for j, name in enumerate(ArmSim.joint_names):
+    for j, name in enumerate(ArmSim().joint_names):
         out[name] = {}
         for amp in amplitudes:
             sim = ArmSim()
-            cmd = np.zeros(6)
+            cmd = np.zeros(sim.num_joints)
             cmd[j] = amp
             sim.set_velocity_command(cmd)
             v = np.empty(periods)
@@ -78,7 +78,8 @@ def node_rtf(seconds=5.0, publish_rate=500.0, warmup=1.0, startup_timeout=30.0):
         try:
             node = rclpy.create_node('sim_bench_responder', context=ctx)
             pub = node.create_publisher(Float64MultiArray, contract.COMMANDS, 10)
-            cmd = Float64MultiArray(data=[0.05, -0.05, 0.05, 0.0, 0.0, 0.0])
+            joints = robots.get().num_joints
+            cmd = Float64MultiArray(data=[0.05, -0.05, 0.05] + [0.0] * (joints - 3))
             samples = []
 
             def on_state(msg):
