@@ -22,10 +22,16 @@ from dlc_ros.bench.table import render
 
 
 def _job(args):
+    from dlc_ros.tools.experiment_config import gains
     name, kind, cond, seed, laps, lap_period, overrides = args
-    return tracking.run_one(name, kind, laps=laps, lap_period=lap_period,
-                            log=lambda *_: None, deep_overrides=overrides, condition=cond,
-                            seed=seed)
+    region, tracking_config = configs(overrides)  # read now: the gains this run used
+    row = tracking.run_one(name, kind, laps=laps, lap_period=lap_period,
+                           log=lambda *_: None, deep_overrides=overrides, condition=cond,
+                           seed=seed)
+    row['deep_gains'] = {'region': gains(region), 'tracking': gains(tracking_config),
+                         'weight_step': tracking_config.weight_step,
+                         'weight_rate_limit': tracking_config.weight_rate_limit}
+    return row
 
 
 #: Controllers whose run does not depend on the seed when the sensor is exact (no
