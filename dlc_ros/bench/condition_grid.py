@@ -22,7 +22,7 @@ from dlc_ros.bench.table import render
 
 
 def _job(args):
-    from dlc_ros.tools.experiment_config import gains
+    from dlc_ros.experiment_config import gains
     name, kind, cond, seed, laps, lap_period, overrides = args
     region, tracking_config = configs(overrides)  # read now: the gains this run used
     row = tracking.run_one(name, kind, laps=laps, lap_period=lap_period,
