@@ -179,7 +179,7 @@ def figure(agg, controllers, trajectories, condition_names, path, title=''):
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(trajectories), 1, figsize=(11, 3.6 * len(trajectories)),
+    fig, axes = plt.subplots(len(trajectories), 1, figsize=(12.5, 3.6 * len(trajectories)),
                              squeeze=False)
     width = 0.8 / len(condition_names)
     x = np.arange(len(controllers))
@@ -190,8 +190,9 @@ def figure(agg, controllers, trajectories, condition_names, path, title=''):
                 s = agg.get((kind, cond, name)) or {}
                 m = s.get('rms_mean')
                 means.append(m if m is not None else np.nan)
-                lo.append(m - s['rms_min'] if m is not None else 0.0)
-                hi.append(s['rms_max'] - m if m is not None else 0.0)
+                # max(0, .): a mean of equal values can round above their min
+                lo.append(max(0.0, m - s['rms_min']) if m is not None else 0.0)
+                hi.append(max(0.0, s['rms_max'] - m) if m is not None else 0.0)
                 bad.append(bool(s.get('diverged') or s.get('error_runs')))
             pos = x + (j - (len(condition_names) - 1) / 2) * width
             ax.bar(pos, means, width, yerr=[lo, hi], capsize=2, label=cond)
@@ -205,7 +206,8 @@ def figure(agg, controllers, trajectories, condition_names, path, title=''):
         ax.set_xticks(x)
         ax.set_xticklabels([c.replace('_', '\n', 1) for c in controllers], fontsize=8)
         ax.grid(True, axis='y', which='both', alpha=0.3)
-    axes[0, 0].legend(title='condition (bars: seed range, x: diverged/ERROR)', fontsize=8)
+    axes[0, 0].legend(title='condition\n(bars: seed range,\nx: diverged/ERROR)', fontsize=8,
+                      loc='upper left', bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
