@@ -150,9 +150,12 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
                 f'mode:={mode}', f'publish_rate:={float(rate)}',
                 f'joint_state_last:={str(settings.joint_state_last).lower()}'),
                 profile=os.path.join(prof, f'sim_{tag}.prof') if prof else ''))
+            # published once the controller (and the recorder) subscribed: the
+            # controller's subscription is volatile
             procs.append(_start('dlc_ros.nodes.trajectory_node', log_dir=tmp, ros=(
                 'kind:=lemniscate', 'laps:=10', 'use_start_position:=true',
-                f'start_position:={home}', 'start_duration:=8.0')))
+                f'start_position:={home}', 'start_duration:=8.0',
+                f'min_subscribers:={2 if record else 1}')))
             deadline = time.monotonic() + startup_timeout
             while len(probe.commands) < 10:
                 if time.monotonic() > deadline:
