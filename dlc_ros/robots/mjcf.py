@@ -49,6 +49,23 @@ def in_body(com, inertia, offset, rotation):
     return tuple(pos), (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2])
 
 
+def links(frames, masses, coms, inertias, torque_limits, servo_gains, armature, damping,
+          radii):
+    """
+    Return one :class:`Link` per joint from an arm's published tables.
+
+    ``frames[i]`` = (offset (3,), rotation (3, 3)) of the frame the data of
+    link i+1 are given in, placed in its MJCF body (:func:`in_body`); the
+    other arguments are per-link sequences (masses of links 1..n).
+    """
+    out = []
+    for i, (offset, rotation) in enumerate(frames):
+        com, inertia = in_body(coms[i], inertias[i], offset, rotation)
+        out.append(Link(masses[i], com, inertia, torque_limits[i], servo_gains[i],
+                        armature[i], damping[i], radii[i]))
+    return tuple(out)
+
+
 def _fmt(values):
     """Format numbers for MJCF attributes (full double precision)."""
     return ' '.join(repr(float(v)) for v in values)
@@ -88,19 +105,18 @@ def _body(arm, i, inner):
     )
 
 
-def build(model_name, joint_names, table, lower, upper, velocity_limits, links,
-          timestep=0.001, gravity=True, base_radius=0.06):
+def build(model_name, robot, links, timestep=0.001, gravity=True, base_radius=0.06):
     """
     Return the MJCF (XML string) of the arm.
 
-    :param table: the standard DH table (:class:`dlc_ros.robots.dh.DHTable`).
-    :param lower, upper, velocity_limits: joint limits (n,), rad and rad/s.
+    :param robot: its RobotDescription (joint names and limits, DH table).
     :param links: one :class:`Link` per joint, inertia in body frames.
     :param timestep: physics time step (s).
     :param gravity: gravity on (-9.81 m/s^2 along base z) when True.
     """
-    arm = {'table': table, 'links': links, 'joint_names': joint_names,
-           'lower': lower, 'upper': upper}
+    joint_names, velocity_limits = robot.joint_names, robot.velocity_limits
+    arm = {'table': robot.dh, 'links': links, 'joint_names': joint_names,
+           'lower': robot.lower, 'upper': robot.upper}
     inner = ''
     for i in reversed(range(len(links))):
         inner = _body(arm, i, inner)

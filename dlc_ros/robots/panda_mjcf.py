@@ -20,7 +20,7 @@ milliseconds with kv * timestep / M_jj of about 1 or less at a 1 ms step.
 """
 
 from dlc_ros.robots import mjcf
-from dlc_ros.robots.panda import (CRAIG_D, DESCRIPTION, JOINT_NAMES, TABLE, TORQUE_LIMITS)
+from dlc_ros.robots.panda import CRAIG_D, DESCRIPTION, TORQUE_LIMITS
 
 #: Link masses (kg) of links 1..7 (Gaz et al. 2019).
 MASSES = (4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522)
@@ -58,23 +58,14 @@ DAMPING = (0.1, 0.1, 0.1, 0.1, 0.01, 0.01, 0.01)
 _RADII = (0.06, 0.06, 0.055, 0.055, 0.05, 0.045, 0.04)
 
 
-def _links():
-    """Return the mjcf.Link of joints 1..7, inertia moved from link frame i to body i."""
-    links = []
-    for i in range(7):
-        com, inertia = mjcf.in_body(COMS[i], INERTIAS[i], (0.0, 0.0, CRAIG_D[i]),
-                                    mjcf.rx(0.0))
-        links.append(mjcf.Link(MASSES[i], com, inertia, TORQUE_LIMITS[i], SERVO_GAINS[i],
-                               ARMATURE[i], DAMPING[i], _RADII[i]))
-    return tuple(links)
-
-
 def build_mjcf(timestep=0.001, gravity=True):
     """
-    Return the Panda MJCF as an XML string.
+    Return the Panda MJCF as an XML string (inertia data given in Franka's link frames).
 
     :param timestep: physics time step (s).
     :param gravity: gravity on (-9.81 m/s^2 along base z) when True.
     """
-    return mjcf.build('panda_dh', JOINT_NAMES, TABLE, DESCRIPTION.lower, DESCRIPTION.upper,
-                      DESCRIPTION.velocity_limits, _links(), timestep, gravity)
+    frames = [((0.0, 0.0, d), mjcf.rx(0.0)) for d in CRAIG_D]
+    links = mjcf.links(frames, MASSES, COMS, INERTIAS, TORQUE_LIMITS, SERVO_GAINS, ARMATURE,
+                       DAMPING, _RADII)
+    return mjcf.build('panda_dh', DESCRIPTION, links, timestep, gravity)

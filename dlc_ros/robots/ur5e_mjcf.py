@@ -20,10 +20,7 @@ joint damping are assumed values (UR does not publish them).
 """
 
 from dlc_ros.robots import mjcf
-from dlc_ros.robots.ur5e import (A, ALPHA, D, DESCRIPTION, JOINT_NAMES, POSITION_LIMITS,
-                                 TABLE, VELOCITY_LIMIT)
-
-__all__ = ['build_mjcf', 'POSITION_LIMITS', 'VELOCITY_LIMIT']
+from dlc_ros.robots.ur5e import A, ALPHA, D, DESCRIPTION
 
 #: Link masses (kg): base, shoulder, upper_arm, forearm, wrist_1..3.
 MASSES = (4.0, 3.761, 8.058, 2.846, 1.37, 1.3, 0.365)
@@ -65,23 +62,14 @@ DAMPING = (0.1, 0.1, 0.1, 0.01, 0.01, 0.01)
 _RADII = (0.06, 0.054, 0.04, 0.045, 0.045, 0.04)
 
 
-def _links():
-    """Return the mjcf.Link of joints 1..6, inertia moved from DH frame i to body i."""
-    links = []
-    for i in range(6):
-        com, inertia = mjcf.in_body(COMS[i], INERTIAS[i], (A[i], 0.0, D[i]),
-                                    mjcf.rx(ALPHA[i]))
-        links.append(mjcf.Link(MASSES[i + 1], com, inertia, TORQUE_LIMITS[i],
-                               SERVO_GAINS[i], ARMATURE[i], DAMPING[i], _RADII[i]))
-    return tuple(links)
-
-
 def build_mjcf(timestep=0.001, gravity=True):
     """
-    Return the UR5e MJCF as an XML string.
+    Return the UR5e MJCF as an XML string (inertia data given in DH frame i).
 
     :param timestep: physics time step (s).
     :param gravity: gravity on (-9.81 m/s^2 along base z) when True.
     """
-    return mjcf.build('ur5e_dh', JOINT_NAMES, TABLE, DESCRIPTION.lower, DESCRIPTION.upper,
-                      DESCRIPTION.velocity_limits, _links(), timestep, gravity)
+    frames = [((A[i], 0.0, D[i]), mjcf.rx(ALPHA[i])) for i in range(6)]
+    links = mjcf.links(frames, MASSES[1:], COMS, INERTIAS, TORQUE_LIMITS, SERVO_GAINS,
+                       ARMATURE, DAMPING, _RADII)
+    return mjcf.build('ur5e_dh', DESCRIPTION, links, timestep, gravity)
