@@ -49,6 +49,9 @@ class Topic(str):
         return str(self)
 
 
+#: Task-space dimension p: the controlled point's position (x, y, z) in ``base``.
+TASK_DIM = 3
+
 # ------------------------------------------------------------ simulator side
 #: Joint states (the arm's joint order), published every control period.
 JOINT_STATES = Topic('/joint_states', 'sensor_msgs/msg/JointState', 'output', 'sensor')

@@ -25,6 +25,7 @@ A controller with the ``weights_file`` capability loads ``weights_file``.
 import numpy as np
 
 from dlc_ros import robots
+from dlc_ros.contract import TASK_DIM
 from dlc_ros.core import registry
 from dlc_ros.core.controller import DeepJacobianController
 from dlc_ros.core.pipeline import WEIGHTS_FILE
@@ -86,9 +87,9 @@ def build_controller(kind, config, joints, controlled, weights_file='', robot='u
                              f'(its structure holds the others fixed), got {list(controlled)}')
         supplies.update(dh_table=arm.dh, fixed_angles=arm.home[m:])
     if registry.INITIAL_JACOBIAN in info.needs:
-        seed = DeepJacobianController(config, m, 3, weights_file=weights_file or None)
+        seed = DeepJacobianController(config, m, TASK_DIM, weights_file=weights_file or None)
         supplies['initial_jacobian'] = np.zeros((3, m))
-    core = info.factory(config, m, 3, **supplies)
+    core = info.factory(config, m, TASK_DIM, **supplies)
     if weights_file and WEIGHTS_FILE in core.capabilities:
         core.load(weights_file)
     return core, source, seed

@@ -17,8 +17,8 @@ from dlc_ros.ros.parameters import check_choices
 from dlc_ros.ros.qos import DURABILITIES
 
 #: The default arm's joints and the joints its paper experiment controls.
-UR_JOINTS = robots.get('ur5e').joint_names
-UR_CONTROLLED = robots.get('ur5e').controlled_joints
+DEFAULT_JOINTS = robots.get().joint_names
+DEFAULT_CONTROLLED = robots.get().controlled_joints
 
 #: Values of ``controller_type`` at import: every registered controller (dlc_ros.core.registry).
 CONTROLLER_TYPES = registry.names()
@@ -34,11 +34,11 @@ NODE_SPECS = (
       'max_joint_velocity, joint-jump check) and the reach bound from it; the learning '
       'controllers do not use it',
       read_only=True, choices=robots.ROBOTS),
-    P('joint_names', 'string_array', UR_JOINTS,
+    P('joint_names', 'string_array', DEFAULT_JOINTS,
       'all joints of the command vector, in the order of '
       '/forward_velocity_controller/commands and of /sim/jacobian\'s columns (the arm\'s '
       'order)', read_only=True),
-    P('controlled_joints', 'string_array', UR_CONTROLLED,
+    P('controlled_joints', 'string_array', DEFAULT_CONTROLLED,
       'joints the learned Jacobian drives (the paper: the 3 major axes); the others '
       'are commanded zero velocity', read_only=True),
     P('joint_state_timeout', 'double', 0.5,
