@@ -24,7 +24,7 @@ from dlc_ros.core import registry
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.control_law import control_command
 from dlc_ros.core.error_functions import region_terms_of_floats
-from dlc_ros.core.network import ColumnNetworks
+from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.pipeline import (ERROR, LEARNING, OK, REINITIALISE, StepPipeline,
                                    StepResult, WARN, WEIGHTS_FILE)
@@ -41,7 +41,7 @@ class DeepJacobianController(StepPipeline):
 
     name = 'deep'
     capabilities = frozenset({WEIGHTS_FILE, LEARNING, REINITIALISE})
-    structural_settings = ('hidden_sizes', 'activation', 'init_seed', 'init_scale')
+    structural_settings = STRUCTURAL_SETTINGS
 
     def __init__(self, config=None, num_joints=3, task_dim=3, weights_file=None):
         """Create the networks (random, seeded by config.init_seed) and observers."""
@@ -58,9 +58,7 @@ class DeepJacobianController(StepPipeline):
         return ControllerConfig()
 
     def _make_network(self):
-        c = self.config
-        self.network = ColumnNetworks(self.num_joints, self.task_dim, c.hidden_sizes,
-                                      c.activation, c.init_seed, c.init_scale)
+        self.network = network_from_config(self.config, self.num_joints, self.task_dim)
 
     @property
     def num_modules(self):

@@ -27,6 +27,16 @@ import numpy as np
 from dlc_ros.core.activations import get_activation
 
 
+#: The config settings that fix a network's shape and initial weights (read-only at run time).
+STRUCTURAL_SETTINGS = ('hidden_sizes', 'activation', 'init_seed', 'init_scale')
+
+
+def network_from_config(config, num_joints, task_dim):
+    """Return the seeded ColumnNetworks of ``config`` (hidden_sizes, activation, init_*)."""
+    return ColumnNetworks(num_joints, task_dim, config.hidden_sizes, config.activation,
+                          config.init_seed, config.init_scale)
+
+
 class ForwardCache:
     """
     Forward pass of all columns at one q.

@@ -34,7 +34,7 @@ import numpy as np
 
 from dlc_ros.core import registry
 from dlc_ros.core.control_law import control_command, error_terms
-from dlc_ros.core.network import ColumnNetworks
+from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
 from dlc_ros.core.update_laws import bounded_array_step, input_layer_rate, output_layer_rate
 from dlc_ros.core.weights_io import load_weights, save_weights
@@ -47,7 +47,7 @@ class TrackingOnlyDeepController(StepPipeline):
 
     name = 'A5_tracking_only'
     capabilities = frozenset({WEIGHTS_FILE, LEARNING, REINITIALISE})
-    structural_settings = ('hidden_sizes', 'activation', 'init_seed', 'init_scale')
+    structural_settings = STRUCTURAL_SETTINGS
 
     def __init__(self, config=None, num_joints=3, task_dim=3, weights_file=None):
         """Create the network (random, seeded by config.init_seed); load ``weights_file``."""
@@ -58,9 +58,7 @@ class TrackingOnlyDeepController(StepPipeline):
 
     def reset_learning(self):
         """Re-create the random initial weights and clear a latched fault."""
-        c = self.config
-        self.network = ColumnNetworks(self.num_joints, self.task_dim, c.hidden_sizes,
-                                      c.activation, c.init_seed, c.init_scale)
+        self.network = network_from_config(self.config, self.num_joints, self.task_dim)
         self.fault = ''
 
     def jacobian(self, q):
