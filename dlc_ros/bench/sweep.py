@@ -39,8 +39,8 @@ from dlc_ros.bench.table import render
 #: Named pre-training settings (bench.pretrained.DEFAULTS changes).
 PRIORS = {'default': {}, 'poor': {'samples': 300, 'epochs': 30}}
 
-ALPHAS = (16.0, 64.0, 256.0)
-BETAS = (0.001, 0.01, 0.1)
+ALPHAS = (64.0, 256.0, 1024.0)
+BETAS = (0.001, 0.01)
 SEEDS = (0, 1, 2)
 TRAJECTORIES = ('lemniscate', 'circle', 'lissajous')
 CONTROLLERS = ('deep_tracking', 'A5_tracking_only')
@@ -110,6 +110,15 @@ def run(job_list, workers=2, log=print, partial=None):
                 f'{" DIVERGED" if row["diverged"] else ""}'
                 f'{" ERROR " + row["first_error"] if row["error_steps"] else ""}'
                 f' ({row["wall_s"]:.0f} s)')
+    return rows
+
+
+def read_rows(paths):
+    """Return the rows of earlier sweeps' sweep_rows.jsonl files (one JSON row per line)."""
+    rows = []
+    for path in paths:
+        with open(path) as f:
+            rows += [json.loads(line) for line in f if line.strip()]
     return rows
 
 
@@ -217,8 +226,8 @@ def heatmap(agg, path):
 
     panels = sorted({(k[0], k[1]) for k in agg})
     kinds = trajectories_of(agg)
-    fig, axes = plt.subplots(len(panels), len(kinds), squeeze=False,
-                             figsize=(3.8 * len(kinds), 3.2 * len(panels)))
+    fig, axes = plt.subplots(len(panels), len(kinds), squeeze=False, constrained_layout=True,
+                             figsize=(4.2 * len(kinds), 3.6 * len(panels)))
     for (prior, ctrl), row_axes in zip(panels, axes):
         cs = cells(agg, prior, ctrl)
         alphas = sorted({a for a, _ in cs})

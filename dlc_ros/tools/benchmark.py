@@ -88,15 +88,18 @@ def _parser():
                         '(the first lap starts it, the paper\'s t/T; see docs/gains.md)')
     g = p.add_argument_group('sweep')
     g.add_argument('--alphas', nargs='+', type=float, default=None,
-                   help='learning gains (every alpha_*) of the sweep (default 16 64 256)')
+                   help='learning gains (every alpha_*) of the sweep (default 64 256 1024)')
     g.add_argument('--betas', nargs='+', type=float, default=None,
-                   help='leakages (every beta_*) of the sweep (default 0.001 0.01 0.1)')
+                   help='leakages (every beta_*) of the sweep (default 0.001 0.01)')
     g.add_argument('--sweep-seeds', nargs='+', type=int, default=[0, 1, 2],
                    help='pre-training seeds of the sweep (default 0 1 2)')
     g.add_argument('--priors', nargs='+', default=['default'],
                    help='pre-trainings of the sweep: default, poor (dlc_ros.bench.sweep.PRIORS)')
     g.add_argument('--out', metavar='DIR', default='sweep_out',
                    help='sweep output directory (default ./sweep_out)')
+    g.add_argument('--include', nargs='+', default=[], metavar='JSONL',
+                   help='rows of earlier sweeps (their sweep_rows.jsonl) analysed with this '
+                        'one (the grid is extended, not rerun)')
     g = p.add_argument_group('pipeline suite (docs/realtime.md)')
     g.add_argument('--executor', choices=('single', 'events'), default='single',
                    help='rclpy executor of every pipeline process (default single)')
@@ -202,6 +205,7 @@ def _suite_sweep(args, out):
     os.makedirs(args.out, exist_ok=True)
     rows = sweep.run(job_list, workers=args.workers, log=_log,
                      partial=os.path.join(args.out, 'sweep_rows.jsonl'))
+    rows += sweep.read_rows(args.include)
     paths, text = sweep.write(rows, args.out, out['command'])
     out['sweep'] = {'out': paths, 'runs': len(rows)}
     return text + '\n\n' + '\n'.join(f'{k} written to {v}' for k, v in paths.items())
