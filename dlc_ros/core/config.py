@@ -91,7 +91,7 @@ PARAMETER_SPECS = (
        'T of the cubic k_p ramp from kp_initial to kp_final, s', 1e-6, 1e6),
     _p('kp_ramp_start_time', 'double', 0.0,
        'time on the trajectory clock at which the k_p ramp starts (k_p = kp_initial '
-       'before); the experiment sets it to the lemniscate start (kp_ramp_start), s',
+       'before); experiment --kp-ramp-start lemniscate sets it to the lemniscate start, s',
        0.0, 1e6),
     _p('ks', 'double', 0.001, 'k_s of eq16/eq16a (saturation / sign term), m/s', 0.0, 10.0),
     _p('ksl', 'double', 0.001, 'k_sl of eq1/eq1a (observer saturation / sign term), m/s',
