@@ -79,6 +79,7 @@ def test_a_dying_child_is_named_with_its_log(tmp_path):
 
 def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
     from dlc_ros.resources import config_file, read_params
+    gains = {'region': (4.0, 0.1), 'tracking': (256.0, 0.001)}   # docs/gains.md
     for variant in ('region', 'tracking'):
         paper = read_params(config_file(f'{variant}.yaml'))
         overrides = read_params(config_file(f'experiment_{variant}.yaml'))
@@ -88,7 +89,8 @@ def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
         assert diff == {f'{g}_{n}' for g in ('alpha', 'beta')
                         for n in ('module_input', 'module_output', 'tracking_input',
                                   'tracking_output')}
-        assert all(ours[k] == (4.0 if k.startswith('alpha') else 0.1) for k in diff)
+        alpha, beta = gains[variant]
+        assert all(ours[k] == (alpha if k.startswith('alpha') else beta) for k in diff)
 
 
 def test_summary_table_formats_rows():
