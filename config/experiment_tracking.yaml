@@ -13,6 +13,9 @@
 # The MuJoCo closed loop of this package agrees (docs/experiment.md): paper gains, tracking
 # diverges (194 mm) and region ends in a non-finite fault; these gains over ROS in lockstep
 # (scripts/run_experiment.sh): tracking 1.48 mm, region 1.52 mm with 100 % within 2b.
+# Not alpha 256, beta 0.001, the cell the gain rule of `benchmark sweep` picks in-process
+# (docs/gains.md): with it the ROS experiment (lockstep, machine load 20-36) diverged at
+# 16 s of sim time, and in-process it diverges under the camera sensing condition.
 dlc_controller:
   ros__parameters:
     alpha_module_input: 4.0

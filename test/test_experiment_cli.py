@@ -79,7 +79,7 @@ def test_a_dying_child_is_named_with_its_log(tmp_path):
 
 def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
     from dlc_ros.resources import config_file, read_params
-    gains = {'region': (4.0, 0.1), 'tracking': (256.0, 0.001)}   # docs/gains.md
+    gains = {'region': (4.0, 0.1), 'tracking': (4.0, 0.1)}   # docs/gains.md
     for variant in ('region', 'tracking'):
         paper = read_params(config_file(f'{variant}.yaml'))
         overrides = read_params(config_file(f'experiment_{variant}.yaml'))
