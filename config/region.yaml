@@ -70,6 +70,6 @@ dlc_controller:
     position_jump_tolerance: 0.01     # rad beyond speed limit x dt: robot reset/moved -> hold
     check_reach: true                 # refuse points beyond the arm's reach
     max_trajectory_speed: 1.0         # m/s implied by the interpolated trajectory
-    max_trajectory_acceleration: 2.0  # m/s^2
+    max_trajectory_acceleration: 5.0  # m/s^2
     max_start_delay: 30.0             # s a header.stamp may lie ahead of the joint-state clock
     max_start_age: 1.0                # s it may lie behind

@@ -13,7 +13,7 @@ from dlc_ros.trajectory.validation import motion_problem, MotionLimits, stamp_pr
 
 HOME_X = ur5e.tool0_position(ur5e.HOME_Q)
 ROBOT = limits_of('ur5e')
-LIMITS = MotionLimits(tuple(ROBOT.reach_centre), ROBOT.reach_radius, 1.0, 2.0, 30.0, 1.0)
+LIMITS = MotionLimits(tuple(ROBOT.reach_centre), ROBOT.reach_radius, 1.0, 5.0, 30.0, 1.0)
 
 
 def test_reach_sphere_covers_every_configuration_and_is_tight():

@@ -96,9 +96,9 @@ NODE_SPECS = (
       'largest Cartesian speed a trajectory may imply (interpolated, including the move '
       'from the current desired position), m/s; UR5e data sheet: typical TCP speed 1 m/s',
       1e-3, 10.0),
-    P('max_trajectory_acceleration', 'double', 2.0,
-      'largest Cartesian acceleration a trajectory may imply (interpolated), m/s^2',
-      1e-3, 1000.0),
+    P('max_trajectory_acceleration', 'double', 5.0,
+      'largest Cartesian acceleration a trajectory may imply (interpolated), m/s^2 (the '
+      'paper\'s lemniscate: 0.085 at T = 20 s, 2.1 at T = 4 s)', 1e-3, 1000.0),
     P('max_start_delay', 'double', 30.0,
       'a non-zero header.stamp at most this far ahead of the latest joint-state stamp '
       '(the controller\'s clock) is accepted, s', 0.0, 1e6),
