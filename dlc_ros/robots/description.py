@@ -16,7 +16,7 @@ import numpy as np
 from dlc_ros.robots import dh
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # array fields: compared by identity
 class RobotDescription:
     """
     An arm of revolute joints with a standard DH table and an MJCF builder.
