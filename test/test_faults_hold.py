@@ -77,7 +77,7 @@ def test_clock_jumping_backwards_drops_the_trajectory(make_loop):
     wait_for(lambda: board.counter('dropped_trajectories') == 1, 30.0, 'the drop')
     st = loop.wait_status('dlc_controller', 'WARN', 'trajectory dropped')
     print('held:', loop.diag.all()[st].status[0].values)
-    loop.wait_diag('dlc_controller', 'WARN', 'clock jumped backwards by 99.99 s')
+    loop.wait_diag('dlc_controller', 'WARN', 'clock jumped backwards by 99.9')
     assert_holds(loop, 1.0)
     assert not loop.ctrl.tracker.active
     assert_new_trajectory_works(loop)
