@@ -40,7 +40,8 @@ speed limits (UR5e: pi rad/s) are clamped by the core, counted
 (``clamped_commands``) and reported as a WARN on /diagnostics naming the
 largest request and its joint.  With ``command_timeout_enabled`` (the
 default, as the UR driver does) the velocity is zeroed when no valid command
-arrived for ``command_timeout`` s of simulated time (WARN while it lasts).
+arrived for ``command_timeout`` s of simulated time after a first one (WARN
+while it lasts).
 Service ``~/reset`` (std_srvs/Trigger) puts the arm back at
 ``initial_positions`` at rest, keeping the clock running.
 """
@@ -253,7 +254,8 @@ class SimNode(Node):
 
     def _advance(self, publish=True):
         """Step one control period (command timeout applied) and publish."""
-        if self.p['command_timeout_enabled'] and not self._timed_out:
+        # after a first command only: before it the arm is at rest, nothing to time out
+        if self.p['command_timeout_enabled'] and self._got_command and not self._timed_out:
             idle = (self.sim.step_count - self._last_command_step) * self._period_ns * 1e-9
             if idle >= self.p['command_timeout']:
                 self.sim.set_velocity_command(self._zero)
