@@ -34,9 +34,16 @@ def _call(loop, name):
 
 
 def test_weight_divergence_stops_and_keeps_last_good_weights(make_loop, tmp_path):
-    """A huge learning rate drives the weights past weight_norm_limit."""
+    """
+    A huge learning rate drives the weights past weight_norm_limit.
+
+    Explicit Euler is selected: its leakage factor 1 - eta alpha beta |e| turns
+    negative at eta = 1000 and the weights grow; the default bounded step
+    cannot diverge this way (test_core_update_laws), but the guard must still
+    stop any step that does.
+    """
     path = str(tmp_path / 'inspect.npz')
-    loop = make_loop(controller=dict(autosave_path=path))
+    loop = make_loop(controller=dict(autosave_path=path, weight_step='euler'))
     loop.send_move(offset=(0.0, 0.0, 0.02), duration=1.0)
     loop.tracking()
     ctrl = loop.ctrl
