@@ -136,6 +136,13 @@ class TrajectoryNode(Node):
         self._start_timer = None
         if self.get_parameter('publish_on_start').value:
             self._start_timer = self.create_timer(0.05, self._publish_when_matched)
+            # The subscription is volatile: say what the node waits for, so a
+            # silent wait is not mistaken for a hang.
+            self.get_logger().info(
+                f'{self.get_parameter("kind").value} trajectory: publishing on {TOPIC} once '
+                f'{self.get_parameter("min_subscribers").value} subscription(s) matched')
+        else:
+            self.get_logger().info(f'ready: call ~/start to publish on {TOPIC}')
 
     def _publish_when_matched(self):
         if self._pub.get_subscription_count() < self.get_parameter('min_subscribers').value:
