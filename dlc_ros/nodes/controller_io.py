@@ -11,6 +11,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
 import numpy as np
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
@@ -126,6 +127,23 @@ class ControllerIO:
     def wait_for_command_acked(self, timeout):
         """Wait until reliable subscribers acknowledged the last command."""
         return self.cmd.wait_for_all_acked(timeout)
+
+    def wait_for_outputs_acked(self, seconds):
+        """
+        Wait (at most ``seconds`` in all) until every per-step output is acknowledged.
+
+        What a publisher's history holds when the process exits is lost: a
+        recorder lagging on a loaded machine missed the last 320 commands of a
+        run (issue 17).  Return True when all were acknowledged in time.
+        """
+        deadline = time.monotonic() + seconds
+        pubs = [self.cmd, self.desired, self.error, *self.estimated, self.state,
+                self.state_stamped]
+        for pub in pubs:
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(seconds=left)):
+                return False
+        return True
 
     def publish_step(self, stamp, cmd, x_d, res):
         """

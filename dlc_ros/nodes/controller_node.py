@@ -39,7 +39,6 @@ import time
 import numpy as np
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -380,7 +379,8 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         """Publish a zero command (and autosave) before the node goes away."""
         try:
             self.io.publish_command(self._zero)
-            self.io.wait_for_command_acked(Duration(seconds=0.5))
+            # every output acknowledged (a lagging recorder loses what is left unsent)
+            self.io.wait_for_outputs_acked(5.0)
         except Exception as exc:  # noqa: BLE001 - the context may already be gone
             print(f'dlc_controller: could not publish the zero command at shutdown: {exc}',
                   file=sys.stderr)

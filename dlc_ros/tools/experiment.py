@@ -163,8 +163,7 @@ def session_spec(args, variant, weights, plan, num_modules):
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
                        '--metadata', *[f'{k}={v}' for k, v in meta.items()]],
         timeout=30.0, startup_timeout=60.0,
-        sim_prefix=netns_prefix(getattr(args, 'sim_netns', None)),
-        settle=args.mode == 'lockstep')  # the sim stops at end: wait for the recorder
+        sim_prefix=netns_prefix(getattr(args, 'sim_netns', None)))
 
 
 def lockstep_sim_args(end):

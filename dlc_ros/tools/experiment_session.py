@@ -20,7 +20,6 @@ The placeholders go once the real publishers are there.  Stop: controller
 (zero command), simulator, recorder (finishes the MCAP).
 """
 
-import os
 import threading
 import time
 
@@ -167,8 +166,6 @@ def run_session(spec, log=print):
         out['startup_wall'] = time.monotonic() - t_wall
         _follow(monitor, children, spec, log)
         out['sim_time'] = monitor.sim_time
-        if spec.get('settle'):
-            out['recorder_settle_wall'] = _wait_file_quiet(spec['mcap'], children)
     finally:
         out['exit_codes'] = children.stop(['controller', 'sim', 'recorder'])
         out['wall'] = time.monotonic() - t_wall
@@ -183,25 +180,6 @@ def run_session(spec, log=print):
         raise ChildError(f'recorder exited with code {out["exit_codes"]["recorder"]} '
                          f'(log {children.items["recorder"].log_path})')
     return out
-
-
-def _wait_file_quiet(path, children, quiet=2.5, timeout=60.0):
-    """
-    Wait until ``path`` stopped growing for ``quiet`` s (> 2 recorder flushes); return the wait.
-
-    After a lockstep simulator stopped at its end, the recorder may still lag
-    behind: what a publisher's history holds when its process exits is lost,
-    so the nodes are stopped only once the recorder has written everything.
-    """
-    t0 = last_change = time.monotonic()
-    size = -1
-    while time.monotonic() - last_change < quiet and time.monotonic() - t0 < timeout:
-        children.check()
-        now_size = os.path.getsize(path) if os.path.exists(path) else -1
-        if now_size != size:
-            size, last_change = now_size, time.monotonic()
-        time.sleep(0.1)
-    return time.monotonic() - t0
 
 
 def _follow(monitor, children, spec, log):
