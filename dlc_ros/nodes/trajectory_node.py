@@ -184,10 +184,13 @@ def main(argv=None):
     rclpy.init(args=['trajectory', *ros_args])
     node = None
     try:
-        node = TrajectoryNode()
         executor = SingleThreadedExecutor()
+        node = TrajectoryNode()
         executor.add_node(node)
         spin_until_shutdown(executor)
+    except Exception:  # noqa: B902 - a signal during start-up shut the context down
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
