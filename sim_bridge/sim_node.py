@@ -65,7 +65,7 @@ from dlc_ros.ros import markers as mk
 from dlc_ros.ros.diagnostics import unit_key
 from dlc_ros.ros import topics
 from dlc_ros.ros.executors import add_executor_argument, make_executor
-from dlc_ros.ros.spin import spin_until_shutdown
+from dlc_ros.ros.spin import run_node
 from sim_bridge import sensor_model
 from sim_bridge import sim_messages as sm
 from sim_bridge.sim_core import ArmSim
@@ -352,23 +352,9 @@ def main(argv=None):
     add_executor_argument(parser)
     args, ros_args = parse(parser, argv)
     rclpy.init(args=['sim', *ros_args])
-    node = None
-    try:
-        executor = make_executor(args.executor)
-        node = SimNode()
-        executor.add_node(node)
-        spin_until_shutdown(executor)
-    except (InvalidParameterTypeException, InvalidParameterValueException, ValueError) as exc:
-        print(f'sim: invalid parameter: {exc}', file=sys.stderr)
-        return 2
-    except Exception:  # noqa: B902 - a signal during start-up shut the context down
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('sim: invalid parameter', SimNode, make_executor(args.executor),
+                    refused=(InvalidParameterTypeException, InvalidParameterValueException,
+                             ValueError))
 
 
 if __name__ == '__main__':

@@ -55,7 +55,7 @@ from dlc_ros.ros import conversions as cv
 from dlc_ros.ros import parameters
 from dlc_ros.ros.diagnostics import resolve, StatusBoard, unit_key
 from dlc_ros.ros.executors import add_executor_argument, make_executor
-from dlc_ros.ros.spin import spin_until_stopped, StopOnSignal
+from dlc_ros.ros.spin import run_node, StopOnSignal
 from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
 
@@ -406,22 +406,9 @@ def main(argv=None):
     # A flag, not an exception: a KeyboardInterrupt raised inside an rclpy call
     # can surface as an unrelated error; installed also when SIGINT was ignored.
     stop = StopOnSignal()
-    node = None
-    try:
-        node = ControllerNode()
-        executor = make_executor(args.executor)
-        executor.add_node(node)
-        spin_until_stopped(executor, stop)
-    except KeyboardInterrupt:
-        pass
-    except Exception as exc:  # noqa: BLE001 - configuration errors end the process
-        print(f'controller: {type(exc).__name__}: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # any exception in start-up is a configuration error: it ends the process (2)
+    return run_node('controller', ControllerNode, make_executor(args.executor), stop=stop,
+                    refused=(Exception,))
 
 
 if __name__ == '__main__':

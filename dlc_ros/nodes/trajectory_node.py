@@ -41,7 +41,7 @@ from dlc_ros.cli import parse
 from dlc_ros.contract import ParamSpec as P, TRAJECTORY
 from dlc_ros.ros import conversions, parameters
 from dlc_ros.ros.qos import TRAJECTORY_PUB_QOS
-from dlc_ros.ros.spin import spin_until_shutdown
+from dlc_ros.ros.spin import run_node
 from dlc_ros.trajectory import compose, shapes
 
 TOPIC = TRAJECTORY
@@ -182,20 +182,7 @@ def main(argv=None):
                     f'{TOPIC}. Configure with --ros-args -p kind:=... or --params-file.')
     _, ros_args = parse(parser, argv)
     rclpy.init(args=['trajectory', *ros_args])
-    node = None
-    try:
-        executor = SingleThreadedExecutor()
-        node = TrajectoryNode()
-        executor.add_node(node)
-        spin_until_shutdown(executor)
-    except Exception:  # noqa: B902 - a signal during start-up shut the context down
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('trajectory', TrajectoryNode, SingleThreadedExecutor())
 
 
 if __name__ == '__main__':

@@ -12,9 +12,12 @@ argument; that surfaces as ``RCLError`` or a pybind ``RuntimeError`` instead of
   like the controller's zero command) replaces the handler by a flag that the
   loop in :func:`spin_until_stopped` polls between callbacks, so no exception
   is ever raised inside rclpy.
+
+:func:`run_node` is the whole life of an executable's node around either.
 """
 
 import signal
+import sys
 import threading
 
 import rclpy
@@ -69,3 +72,38 @@ def spin_until_stopped(executor, stop, context=None, period=0.05):
             if ctx.ok() and not stop.requested:
                 raise
             return
+
+
+def run_node(name, make_node, executor, stop=None, refused=()):
+    """
+    Create a node, spin it until shutdown (or ``stop``), destroy it; return the exit code.
+
+    ``executor`` is created by the caller before the node, so a signal during
+    the node's start-up finds a valid executor and ends the process as a
+    shutdown (0).  An exception of a type in ``refused`` (a parameter refused
+    at start-up) prints ``name: reason`` and returns 2; any other exception
+    while the context is still valid is re-raised.  The node is destroyed
+    (the controller publishes its zero command there) and the context shut
+    down in every case.
+    """
+    node = None
+    try:
+        node = make_node()
+        executor.add_node(node)
+        if stop is None:
+            spin_until_shutdown(executor)
+        else:
+            spin_until_stopped(executor, stop)
+    except KeyboardInterrupt:
+        pass
+    except refused as exc:
+        print(f'{name}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        return 2
+    except Exception:  # noqa: B902 - a signal during start-up shut the context down
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
