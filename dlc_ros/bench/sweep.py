@@ -261,27 +261,12 @@ def heatmap(agg, path):
 
 def lap_plot(agg, chosen, path):
     """Write the learning curves (mean RMS per lap) of every controller at ``chosen`` gains."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    kinds = trajectories_of(agg)
-    fig, axes = plt.subplots(1, len(kinds), squeeze=False, figsize=(4.2 * len(kinds), 3.4))
-    for ax, kind in zip(axes[0], kinds):
-        for (prior, ctrl, k, a, b), s in sorted(agg.items()):
-            if k != kind or chosen.get(ctrl) != (a, b):
-                continue
-            y = [np.nan if v is None else v for v in s['lap_rms_mean']]
-            ax.semilogy(range(1, len(y) + 1), y, 'o-', label=f'{ctrl} ({prior}) a={a:g} b={b:g}')
-        ax.set_xlabel('lap')
-        ax.set_ylabel('RMS |dx| per lap, mean over seeds (mm)')
-        ax.set_title(kind)
-        ax.grid(True, which='both', alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    from dlc_ros.report.figures import plot_lap_curves
+    panels = {kind: [(f'{ctrl} ({prior}) a={a:g} b={b:g}', s['lap_rms_mean'])
+                     for (prior, ctrl, k, a, b), s in sorted(agg.items())
+                     if k == kind and chosen.get(ctrl) == (a, b)]
+              for kind in trajectories_of(agg)}
+    return plot_lap_curves(panels, path, 'RMS |dx| per lap, mean over seeds (mm)')
 
 
 def write(rows, out_dir, command=''):

@@ -15,6 +15,7 @@ import matplotlib
 
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402 - backend must be chosen first
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 AXES = ('x', 'y', 'z')
 COLOURS = ('tab:red', 'tab:green', 'tab:blue')
@@ -84,6 +85,32 @@ def plot_laps(laps, path, title='Error per lap'):
     ax.grid(True, which='both', alpha=0.3)
     ax.legend()
     return _save(fig, path)
+
+
+def plot_lap_curves(panels, path, ylabel='RMS |dx| of the lap (mm)'):
+    """
+    Write learning curves of several runs, one panel per trajectory, log scale.
+
+    ``panels`` maps a panel title to a list of (label, values per lap in mm;
+    None where a lap has no figure).  Used by ``benchmark`` (one curve per
+    run) and ``benchmark sweep`` (mean over seeds).  Returns the path.
+    """
+    count = max(1, len(panels))
+    fig, axes = plt.subplots(1, count, squeeze=False, figsize=(4.5 * count, 3.6))
+    for ax, (title, curves) in zip(axes[0], panels.items()):
+        for label, values in curves:
+            y = [math.nan if v is None else v for v in values]
+            ax.semilogy(range(1, len(y) + 1), y, 'o-', label=label)
+        ax.set_title(title)
+        ax.set_xlabel('lap')
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # laps are whole numbers
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which='both', alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 def write_figures(run, out_dir, t0, bound=None, title='Results'):

@@ -234,26 +234,12 @@ def lap_table(rows):
 
 def lap_figure(rows, path):
     """Draw RMS |dx| per lap of every run (one panel per trajectory) to path (PNG)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    kinds = list(dict.fromkeys(r['trajectory'] for r in rows))
-    fig, axes = plt.subplots(1, max(1, len(kinds)), squeeze=False,
-                             figsize=(4.5 * max(1, len(kinds)), 3.6))
-    for ax, kind in zip(axes[0], kinds):
-        for r in rows:
-            if r['trajectory'] == kind:
-                y = [float('nan') if v is None else v for v in r.get('lap_rms_mm') or []]
-                ax.semilogy(range(1, len(y) + 1), y, 'o-', label=r['controller'])
-        ax.set_title(kind)
-        ax.set_xlabel('lap')
-        ax.set_ylabel('RMS |dx| of the lap (mm)')
-        ax.grid(True, which='both', alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    from dlc_ros.report.figures import plot_lap_curves
+    panels = {}
+    for r in rows:
+        panels.setdefault(r['trajectory'], []).append((r['controller'],
+                                                       r.get('lap_rms_mm') or []))
+    return plot_lap_curves(panels, path)
 
 
 def _condition_grid(args, out, overrides):
