@@ -42,6 +42,7 @@ workspace (the shape, size and timing are the paper's).
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 
@@ -236,6 +237,16 @@ def build_parser():
     return p
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def _interrupt(signum, frame):
+    # a second signal must not cut the children's shutdown short: ignore it from now on
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 def main(argv=None):
     """Entry point of ``ros2 run dlc_ros experiment``."""
     args, _ = parse(build_parser(), argv)
@@ -249,6 +260,10 @@ def main(argv=None):
     def log(text):
         print(text, flush=True)
 
+    # SIGTERM and SIGHUP end the run like Ctrl-C: the sessions' finally blocks stop the
+    # children (zero command, recorder file closed); by default they would be orphaned
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _interrupt)
     t0 = time.monotonic()
     variants = ('region', 'tracking') if args.variant == 'both' else (args.variant,)
     rows = []
@@ -262,8 +277,9 @@ def main(argv=None):
     except (ChildError, WeightsFileError, ResourceError, OSError, ValueError) as exc:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print('experiment: interrupted', file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(f'experiment: interrupted{f" ({exc})" if str(exc) else ""}; children stopped',
+              file=sys.stderr)
         return 130
     wall = time.monotonic() - t0
     summ.write(args.out, rows, wall, vars(args))

@@ -28,6 +28,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.srv import SetParameters
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -128,7 +129,8 @@ def run_session(spec, log=print):
     progress), startup_timeout.
     """
     ctx = Context()
-    rclpy.init(context=ctx)
+    # the experiment's own signal handling (KeyboardInterrupt) stops the children
+    rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
     children = Children(spec['log_dir'])
     executor = SingleThreadedExecutor(context=ctx)
     stop = threading.Event()
