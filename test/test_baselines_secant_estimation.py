@@ -52,6 +52,29 @@ def test_no_update_without_motion_or_when_frozen():
     np.testing.assert_array_equal(ctrl.J, np.eye(3))
 
 
+def test_short_increments_accumulate_until_informative():
+    # Steps of 1e-4 rad with min_increment 2.5e-4: the first two are kept back, the third
+    # completes a chord of 3e-4 rad from the first sample and is used (exactly, J is linear).
+    rng = np.random.default_rng(2)
+    J_true = rng.normal(size=(3, 3))
+    ctrl = SecantJacobianController(np.eye(3), regularization=0.0, min_increment=2.5e-4)
+    d = np.array([1e-4, 0.0, 0.0])
+    results = [feed(ctrl, k * d, J_true @ (k * d)) for k in range(4)]
+    assert [r.learning_applied for r in results] == [False, False, False, True]
+    np.testing.assert_allclose(ctrl.J[:, 0], J_true[:, 0], rtol=1e-9)
+    np.testing.assert_array_equal(ctrl.J[:, 1:], np.eye(3)[:, 1:])
+
+
+def test_measurement_noise_sets_the_shortest_useful_displacement():
+    # sigma 0.2 mm: an increment is used once |J_hat dq| >= 10 sigma = 2 mm (J_hat = I).
+    ctrl = SecantJacobianController(np.eye(3), measurement_noise=2e-4)
+    feed(ctrl, np.zeros(3), np.zeros(3))
+    assert not feed(ctrl, np.array([1.9e-3, 0, 0]), np.array([3e-3, 0, 0])).learning_applied
+    assert feed(ctrl, np.array([2.1e-3, 0, 0]), np.array([3e-3, 0, 0])).learning_applied
+    with pytest.raises(ValueError, match='measurement_noise'):
+        SecantJacobianController(np.eye(3), measurement_noise=-1.0)
+
+
 @pytest.mark.parametrize('method, bound', [('broyden', 0.2e-3), ('rls', 1.0e-3)])
 def test_estimation_from_the_home_jacobian_tracks_far_from_home(method, bound):
     J_home = ur5e_jacobian(HOME_Q3)

@@ -8,7 +8,9 @@ Every learning controller starts from knowledge of the home region only:
 - A3 single layer: its output weights fitted by least squares to the same
   dataset near home;
 - A4 Broyden / RLS: the true Jacobian at the start configuration (home), as
-  if identified there by small exploratory motions;
+  if identified there by small exploratory motions; they are told the pose
+  sensor's noise sigma (``pose_noise_std``, a datasheet figure) to skip
+  increments shorter than the noise (secant_estimation);
 - A2 adaptive Jacobian: the arm's DH structure with every link length 30 %
   off (seeded signs) -- the structure is known, the lengths are not;
 - A0 known Jacobian: the simulator's ground truth at every step (ceiling).
@@ -76,10 +78,12 @@ def _fit_single_layer(ctrl, seed, arm):
 _KWARGS = {'A2_adaptive_jacobian':
            lambda seed, arm: {'initial_theta': wrong_lengths(arm.dh, seed=seed)}}
 _PRIOR = {'A3_single_layer': _fit_single_layer}
+#: Baselines told the pose sensor's noise (``measurement_noise``, secant_estimation).
+_NOISE_AWARE = ('A4_broyden', 'A4_rls')
 
 
 def build(name, true_jacobian, start_q=None, log=print, deep_overrides=None, seed=0,
-          prior=None, robot=robots.DEFAULT_ROBOT):
+          prior=None, robot=robots.DEFAULT_ROBOT, pose_noise_std=0.0):
     """
     Return controller ``name`` (one of NAMES) for the robot's controlled joints.
 
@@ -94,7 +98,8 @@ def build(name, true_jacobian, start_q=None, log=print, deep_overrides=None, see
     error signs); 0 is the
     default prior; prior: pre-training settings of the weights-file
     controllers changed from bench.pretrained.DEFAULTS (e.g. a poor prior:
-    fewer samples and epochs, bench.sweep.PRIORS).
+    fewer samples and epochs, bench.sweep.PRIORS); pose_noise_std (m): the
+    pose sensor's noise, told to the A4 estimators (``measurement_noise``).
     """
     arm = robots.get(robot)
     idx = arm.controlled_indices()
@@ -110,6 +115,8 @@ def build(name, true_jacobian, start_q=None, log=print, deep_overrides=None, see
         return ctrl
     info = registry.info(_labels()[name])
     kwargs = _KWARGS.get(name, lambda s, a: {})(seed, arm)
+    if name in _NOISE_AWARE:
+        kwargs['measurement_noise'] = float(pose_noise_std)
     if registry.TRUE_JACOBIAN in info.needs:
         kwargs['jacobian_fn'] = lambda q: true_jacobian()
     if registry.KINEMATIC_STRUCTURE in info.needs:

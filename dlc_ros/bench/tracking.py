@@ -138,7 +138,8 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
     overrides = dict(deep_overrides or {})
     overrides['kp_ramp_start_time'] = plan.shape_start if kp_ramp_start == 'lemniscate' else 0.0
     ctrl = build(name, lambda: sim.jacobian()[:, idx], sim.q, log=log,
-                 deep_overrides=overrides, seed=seed, prior=prior, robot=robot)
+                 deep_overrides=overrides, seed=seed, prior=prior, robot=robot,
+                 pose_noise_std=cond.sensor.get('pose_noise_std', 0.0))
     steps = len(plan.times)
     tool_step = None
     if cond.tool is not None:

@@ -23,8 +23,16 @@ Delta x_meas = J Delta q.  Two classic estimators of J from them
 
 The update runs at the start of a step with the newest measurement, then
 the control :math:`\dot q = \hat J^\dagger(\dot x_d - k_p\Delta x)` uses the
-updated estimate.  Increments with |Delta q| below ``min_increment`` carry
-no information and are skipped.  The estimate is local: it is what a
+updated estimate.  An increment with |Delta q| below ``min_increment``
+carries too little information against the measurement noise (the secant
+divides the residual by |Delta q|^2): it is not used, and the older sample is
+kept as the start of the next increment, so slow motion accumulates until
+the chord is long enough (with a 0.2 mm camera at 60 Hz a slow joint moves
+~1e-4 rad between two poses: one such update is mostly noise).  With a
+noisy sensor (``measurement_noise`` sigma > 0, m per axis, the sensor's
+datasheet figure) an increment is also too short until the displacement it
+predicts, |J_hat Delta q|, reaches ``INCREMENT_SNR`` sigma: the residual's
+noise (sigma sqrt(2) per axis) is then a tenth of the signal.  The estimate is local: it is what a
 numerical Jacobian estimator knows, not a function of q (``jacobian(q)``
 returns the current matrix for any q).
 """
@@ -35,6 +43,8 @@ from dlc_ros.core import registry
 from dlc_ros.core.pipeline import LEARNING, StepPipeline
 
 METHODS = ('broyden', 'rls')
+#: |J_hat dq| / measurement_noise an increment must reach to be used (module docstring)
+INCREMENT_SNR = 10.0
 
 
 class SecantJacobianController(StepPipeline):
@@ -44,7 +54,9 @@ class SecantJacobianController(StepPipeline):
     ``initial_jacobian`` (p, m); ``method`` 'broyden' | 'rls'; Broyden gain
     ``gamma`` in (0, 1] and regulariser ``regularization`` lambda (rad^2);
     RLS ``forgetting`` rho in (0, 1], ``initial_covariance`` p0 (P = p0 I,
-    1/rad^2) and ``covariance_limit`` on trace(P).
+    1/rad^2) and ``covariance_limit`` on trace(P); ``min_increment`` (rad)
+    and ``measurement_noise`` (m, per axis of x, 0 = exact) decide when an
+    increment is long enough to be used (module docstring).
 
     The estimate absorbing the newest increment is a candidate: the command
     uses it, and it (with P) is kept only if the step commits.
@@ -54,7 +66,8 @@ class SecantJacobianController(StepPipeline):
 
     def __init__(self, initial_jacobian, config=None, num_joints=3, task_dim=3,
                  method='broyden', gamma=1.0, regularization=1e-9, forgetting=0.98,
-                 initial_covariance=1e6, covariance_limit=1e6, min_increment=1e-7):
+                 initial_covariance=1e6, covariance_limit=1e6, min_increment=1e-7,
+                 measurement_noise=0.0):
         """Set the initial estimate and the estimator's settings."""
         super().__init__(config, num_joints, task_dim)
         if method not in METHODS:
@@ -66,6 +79,9 @@ class SecantJacobianController(StepPipeline):
         if not (regularization >= 0.0 and initial_covariance > 0.0 and covariance_limit > 0.0):
             raise ValueError('regularization must be >= 0, initial_covariance and '
                              'covariance_limit > 0')
+        if not (min_increment >= 0.0 and 0.0 <= measurement_noise < 1.0):
+            raise ValueError(f'min_increment must be >= 0 and measurement_noise in [0, 1) m, '
+                             f'got {min_increment}, {measurement_noise}')
         self.method = method
         self.name = f'A4_{method}'
         self.gamma, self.regularization = float(gamma), float(regularization)
@@ -73,6 +89,7 @@ class SecantJacobianController(StepPipeline):
         self.initial_covariance = float(initial_covariance)
         self.covariance_limit = float(covariance_limit)
         self.min_increment = float(min_increment)
+        self.min_displacement = INCREMENT_SNR * float(measurement_noise)
         self.J = np.asarray(initial_jacobian, dtype=float).reshape(
             self.task_dim, self.num_joints).copy()
         self.P = self.initial_covariance * np.eye(self.num_joints)
@@ -112,6 +129,10 @@ class SecantJacobianController(StepPipeline):
         dq, dxm = s.q - last[0], s.x - last[1]
         if np.dot(dq, dq) < self.min_increment ** 2:
             return self.J
+        if self.min_displacement > 0.0:
+            pred = self.J @ dq
+            if np.dot(pred, pred) < self.min_displacement ** 2:
+                return self.J
         if self.method == 'broyden':
             new = self._broyden(dq, dxm)
         else:
@@ -126,8 +147,9 @@ class SecantJacobianController(StepPipeline):
         return None if s.J_new is None else [s.J_new]
 
     def commit(self, s):
-        """Keep this sample for the next increment, and the RLS covariance."""
-        self._last = (s.q.copy(), s.x.copy())
+        """Start the next increment here unless this one was too short; keep the RLS P."""
+        if self._last is None or s.J_new is not None or not self.learning_enabled:
+            self._last = (s.q.copy(), s.x.copy())
         if s.P_new is not None and s.J_new is not None:
             self.P = s.P_new
 
