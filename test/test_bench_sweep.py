@@ -58,3 +58,23 @@ def test_gain_rule_prefers_good_everywhere_over_best_on_one():
                          reach_1mm_s=None, first_error=''))
     best, ranking = sweep.choose(sweep.aggregate(rows), 'deep_tracking')
     assert best == (2.0, 0.01) and ranking[0][2] == pytest.approx(0.6)
+
+
+def test_gain_rule_needs_every_sensing_condition():
+    """A cell best under ideal sensing but failing under camera sensing is not chosen."""
+    rows = []
+    for (a, cond, rms, bad) in [(1.0, 'ideal', 0.1, False), (1.0, 'camera', None, True),
+                                (2.0, 'ideal', 0.3, False), (2.0, 'camera', 0.6, False)]:
+        rows.append(dict(prior_name='default', controller='deep_tracking',
+                         trajectory='lemniscate', condition=cond, alpha=a, beta=0.01,
+                         diverged=bad, error_steps=0, last_lap_rms_mm=rms,
+                         last_lap_max_mm=rms and 2 * rms, lap_rms_mm=[3.0, rms],
+                         reach_1mm_s=None, first_error=''))
+    agg = sweep.aggregate(rows)
+    assert sweep.trajectories_of(agg) == ['lemniscate', 'lemniscate camera']
+    best, ranking = sweep.choose(agg, 'deep_tracking')
+    assert best == (2.0, 0.01) and ranking[0][2] == pytest.approx(0.6)
+    assert [len(j) for j in sweep.jobs(['deep_tracking'], ['circle'], [1.0], [0.1], [0],
+                                       sensing=('ideal', 'camera'))] == [10, 10]
+    with pytest.raises(ValueError):
+        sweep.jobs(sensing=('fog',))

@@ -228,3 +228,79 @@ def test_bounded_array_step_bound_and_exact_leakage():
     new = bounded_array_step(W, np.zeros_like(W), 4.0, 0.01, 2.0)
     m = 1.0 + 4.0 * np.linalg.norm(W) / 2.0
     np.testing.assert_allclose(new, np.exp(-0.04 / m) * W, rtol=1e-12)
+
+
+# ------------------------------------------------- loop-gain normalisation (eqB4, eqB5)
+def _loop_gains(net, q, qdot, e_mod, E, new, eps=1e-6):
+    """Return e^T dy / |e|^2 of each layer's step alone (first order, finite difference)."""
+    n, L = net.num_layers, net.num_modules
+
+    def outputs(nt):
+        cache = nt.forward(q)
+        return nt.module_velocities(cache, qdot), cache.jacobian @ qdot
+
+    mods0, track0 = outputs(net)
+    out = {}
+    layers = [(i, 'W', i, e_mod[i]) for i in range(L)] + \
+        [(n + i, 'Wo', i, e_mod[i]) for i in range(L)] + \
+        [(n - 2, 'W', n - 2, E), (n - 1, 'W', n - 1, E)]
+    for idx, kind, j, e in layers:
+        arrays = getattr(net, kind)
+        old = arrays[j]
+        arrays[j] = old + eps * (new[idx] - old)
+        mods, track = outputs(net)
+        arrays[j] = old
+        dy = (track - track0) if idx in (n - 2, n - 1) else (mods[j] - mods0[j])
+        out[idx] = float(e @ dy) / (eps * float(e @ e))
+    return out
+
+
+@pytest.mark.parametrize('seed', [0, 3])
+def test_gain_limit_bounds_every_layers_loop_gain_per_step(seed):
+    """eqB4: e^T dy < kappa |e|^2 per step for any alpha, speed and step; kappa 0 does not."""
+    net, q, qdot, e_mod, E = _setup(seed)
+    cache = net.forward(q)
+    exceeded_without = 0
+    for alpha in (1.0, 1e2, 1e4, 1e6):
+        for speed in (0.1, 1.0, 10.0):
+            for gain in (0.01, 0.08):
+                for kappa in (0.05, 0.5):
+                    cfg = _all_gains(alpha, 0.0, weight_rate_limit=1e12,
+                                     learning_gain_limit=kappa)
+                    new = bounded_step(net, cache, speed * qdot, 1e-3 * e_mod, 1e-3 * E,
+                                       cfg, gain)
+                    for idx, mu in _loop_gains(net, q, speed * qdot, 1e-3 * e_mod,
+                                               1e-3 * E, new).items():
+                        assert -1e-6 <= mu < kappa * (1 + 1e-4), (alpha, speed, gain, idx)
+                cfg = _all_gains(alpha, 0.0, weight_rate_limit=1e12)
+                new = bounded_step(net, cache, speed * qdot, 1e-3 * e_mod, 1e-3 * E, cfg, gain)
+                mus = _loop_gains(net, q, speed * qdot, 1e-3 * e_mod, 1e-3 * E, new)
+                exceeded_without += max(mus.values()) > 0.5
+    assert exceeded_without > 0     # without eqB4 the grid does reach loop gains above kappa
+
+
+def test_gain_limit_keeps_the_paper_law_where_the_loop_gain_is_small():
+    """Where g alpha r << kappa, eqB4 leaves the step as it is (alpha' ~ alpha)."""
+    net, q, qdot, e_mod, E = _setup(4)
+    cache = net.forward(q)
+    plain = bounded_step(net, cache, qdot, e_mod, E, _all_gains(1e-3, 0.1), 1e-3)
+    limited = bounded_step(net, cache, qdot, e_mod, E,
+                           _all_gains(1e-3, 0.1, learning_gain_limit=10.0), 1e-3)
+    for w, a, b in zip(net.arrays(), plain, limited):
+        assert np.linalg.norm(b - a) < 1e-4 * np.linalg.norm(a - w)
+
+
+def test_bounded_array_step_gain_limit():
+    """A5's step: <G, dW> / |e|^2 = g alpha' |G|^2 / |e|^2 < kappa (eqB4 with r = |G|^2/|e|^2)."""
+    rng = np.random.default_rng(10)
+    W = rng.normal(size=(3, 4, 5))
+    G = rng.normal(size=W.shape)
+    e_norm = 1e-3
+    for alpha in (1.0, 1e3, 1e6):
+        for gain in (0.01, 0.1):
+            new = bounded_array_step(W, alpha * G, 0.0, gain, 1e12, 0.2, alpha, e_norm)
+            mu = np.vdot(G, new - W) / e_norm ** 2
+            assert 0.0 < mu < 0.2
+            free = bounded_array_step(W, alpha * G, 0.0, gain, 1e12)
+            np.testing.assert_allclose(np.vdot(G, free - W) / e_norm ** 2,
+                                       gain * alpha * np.vdot(G, G) / e_norm ** 2, rtol=1e-4)

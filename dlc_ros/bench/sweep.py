@@ -17,11 +17,16 @@ chosen gains), ``sweep.md`` (tables) and ``sweep_heatmap.png`` (worst
 last-lap RMS over seeds per alpha x beta cell, one panel per controller and
 trajectory), ``sweep_laps.png`` (RMS per lap at the chosen gains).
 
+Sensing conditions (``sensing``, dlc_ros.bench.conditions, e.g. ideal and
+camera) are one more axis: each (trajectory, condition) pair is a column
+of the tables and the gain rule, so a default must hold under every
+condition swept with the same gains (issue 14).
+
 Gain rule (:func:`choose`): among the cells where no run of that
-controller diverged or reported ERROR on any trajectory, take the one whose
-worst case -- the largest last-lap RMS over all seeds and trajectories --
-is smallest; ties by the mean.  So a default must be good everywhere, not
-only on the lemniscate.
+controller diverged or reported ERROR on any trajectory and condition,
+take the one whose worst case -- the largest last-lap RMS over all seeds,
+trajectories and conditions -- is smallest; ties by the mean.  So a
+default must be good everywhere, not only on the lemniscate.
 """
 
 import concurrent.futures
@@ -31,7 +36,7 @@ import os
 
 import numpy as np
 
-from dlc_ros.bench import tracking
+from dlc_ros.bench import conditions, tracking
 from dlc_ros.bench.pretrained import pretrained_weights
 from dlc_ros.bench.roster import configs
 from dlc_ros.bench.table import render
@@ -56,30 +61,34 @@ def gain_overrides(alpha, beta, extra=None):
 
 
 def _job(args):
-    name, kind, alpha, beta, seed, prior, laps, period, extra = args
+    name, kind, alpha, beta, seed, prior, laps, period, extra = args[:9]
+    condition = args[9] if len(args) > 9 else 'ideal'
     try:
         os.nice(max(0, 10 - os.nice(0)))         # nice 10 (not more if the parent already is)
     except OSError:
         pass
     row = tracking.run_one(name, kind, laps=laps, lap_period=period, log=lambda *_: None,
                            deep_overrides=gain_overrides(alpha, beta, extra), seed=seed,
-                           prior=PRIORS[prior])
+                           prior=PRIORS[prior], condition=condition)
     row.update(alpha=alpha, beta=beta, prior_name=prior)
     return row
 
 
 def jobs(controllers=CONTROLLERS, trajectories=TRAJECTORIES, alphas=ALPHAS, betas=BETAS,
-         seeds=SEEDS, priors=('default',), laps=3, lap_period=None, extra=None):
-    """Return the job tuples of the grid, in a fixed order."""
+         seeds=SEEDS, priors=('default',), laps=3, lap_period=None, extra=None,
+         sensing=('ideal',)):
+    """Return the job tuples of the grid, in a fixed order (sensing: bench.conditions)."""
+    for c in sensing:
+        conditions.get(c)
     for p in priors:
         if p not in PRIORS:
             raise ValueError(f'unknown prior {p!r}; choose from {list(PRIORS)}')
     for k in trajectories:
         if k not in tracking.KINDS:
             raise ValueError(f'unknown trajectory {k!r}; choose from {list(tracking.KINDS)}')
-    return [(name, kind, float(a), float(b), int(s), p, laps, lap_period, extra)
-            for p, name, kind, a, b, s in itertools.product(
-                priors, controllers, trajectories, alphas, betas, seeds)]
+    return [(name, kind, float(a), float(b), int(s), p, laps, lap_period, extra, c)
+            for p, name, kind, c, a, b, s in itertools.product(
+                priors, controllers, trajectories, sensing, alphas, betas, seeds)]
 
 
 def run(job_list, workers=2, log=print, partial=None):
@@ -104,7 +113,7 @@ def run(job_list, workers=2, log=print, partial=None):
             if partial:
                 with open(partial, 'a') as f:
                     f.write(json.dumps(row, default=float) + '\n')
-            log(f'  [{k}/{len(job_list)}] {row["controller"]:16s} {row["trajectory"]:10s} '
+            log(f'  [{k}/{len(job_list)}] {row["controller"]:16s} {_kind(row):17s} '
                 f'alpha {row["alpha"]:g} beta {row["beta"]:g} seed {row["seed"]} '
                 f'{row["prior_name"]}: laps rms {_laps(row["lap_rms_mm"])} mm'
                 f'{" DIVERGED" if row["diverged"] else ""}'
@@ -130,7 +139,7 @@ def aggregate(rows):
     """Return {(prior, controller, trajectory, alpha, beta): summary over seeds}."""
     groups = {}
     for r in rows:
-        key = (r['prior_name'], r['controller'], r['trajectory'], r['alpha'], r['beta'])
+        key = (r['prior_name'], r['controller'], _kind(r), r['alpha'], r['beta'])
         groups.setdefault(key, []).append(r)
     out = {}
     for key, runs in groups.items():
@@ -160,10 +169,18 @@ def cells(agg, prior, controller):
     return sorted({(k[3], k[4]) for k in agg if k[0] == prior and k[1] == controller})
 
 
+def _kind(row):
+    """Return the column of ``row``: its trajectory, with its sensing condition if not ideal."""
+    cond = row.get('condition', 'ideal')
+    return row['trajectory'] if cond == 'ideal' else f'{row["trajectory"]} {cond}'
+
+
 def trajectories_of(agg):
-    """Return the trajectories present in agg (sweep order first)."""
+    """Return the columns (trajectory [condition]) present in agg, in sweep order."""
     kinds = {k[2] for k in agg}
-    return [k for k in tracking.KINDS if k in kinds]
+    order = [f'{k} {c}' if c != 'ideal' else k for k in tracking.KINDS
+             for c in conditions.NAMES]
+    return [k for k in order if k in kinds]
 
 
 def choose(agg, controller, prior='default'):

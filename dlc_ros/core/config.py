@@ -74,6 +74,12 @@ PARAMETER_SPECS = (
        'nu of the bounded step: the rate alpha f(W) of a layer is divided by '
        '1 + alpha (|G| + beta |e| |W|) / nu, so its Frobenius norm stays below nu '
        '(per unit of learning time, see eta_mode)', 1e-9, 1e12),
+    _p('learning_gain_limit', 'double', 0.0,
+       'kappa of the bounded step (update_laws.bounded_step, eqB4): each layer\'s alpha is '
+       'divided by 1 + g alpha r / kappa, g the step\'s learning time and r = |G|^2 / |e|^2 '
+       'the layer\'s regressor energy, so the learning loop\'s gain per control step '
+       'g alpha r stays below kappa whatever the step length, speed or alpha; 0: off '
+       '(the paper\'s alpha), dimensionless', 0.0, 100.0),
     _p('alpha_module_input', 'double', 1.0, 'alpha_l of eq9 (module input weights)',
        0.0, 1e6),
     _p('alpha_module_output', 'double', 1.0, 'alpha^o_l of eq10 (module output heads)',

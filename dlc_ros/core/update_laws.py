@@ -26,7 +26,8 @@ z_prev (m, h_{l-1}) or q (m,) for l = 1, z, dz, u (m, h_l), qdot (m,).
 Two discrete steps integrate these laws over one control step (selected by
 ``weight_step``, see :data:`WEIGHT_STEPS`): :func:`euler_step` (explicit
 Euler, the paper's reading) and :func:`bounded_step` (exact leakage,
-normalised rate; its docstring has the derivation).
+normalised rate, optionally a bounded learning-loop gain per step,
+eqB4; its docstring has the derivation).
 """
 
 import math
@@ -143,23 +144,34 @@ def euler_step(net, cache, qdot, module_errors, tracking_error_term, gains, gain
     return new_W + new_Wo
 
 
-def _bounded_input_step(W, W_out, z_prev, dz, qdot, e, c_grad, c_leak, limit, w_norm):
+def _normalised(c_grad, c_leak, r, kappa):
+    """Return (c_grad, c_leak) divided by 1 + c_grad r / kappa (eqB4); kappa = 0: unchanged."""
+    if kappa > 0.0:
+        s = 1.0 / (1.0 + c_grad * r / kappa)
+        return c_grad * s, c_leak * s
+    return c_grad, c_leak
+
+
+def _bounded_input_step(W, W_out, z_prev, dz, qdot, e, c_grad, c_leak, limit, w_norm,
+                        kappa=0.0):
     """
     Return the bounded step of eq9 / eq25, G_k = d_k z_k^T with d_k = Phi'^T W_out^T e.
 
     ||G||_F is taken as ||d||_F ||z||_F (>= the exact root of sum_k |d_k|^2
     |z_k|^2), which keeps the bound of bounded_step at two dot products;
     c_grad = gain alpha, c_leak = gain alpha beta, limit = gain nu,
-    w_norm = ||W||_F.
+    w_norm = ||W||_F, kappa = learning_gain_limit (eqB4; 0: off).
     """
-    e_norm = math.sqrt(e @ e)
-    if e_norm == 0.0:
+    e_sq = e @ e
+    if e_sq == 0.0:
         return W
+    e_norm = math.sqrt(e_sq)
     d = dz * (e @ W_out)
     d *= qdot[:, None]
+    g_sq = np.vdot(d, d) * np.vdot(z_prev, z_prev)                  # ||G||_F^2 (bound)
+    c_grad, c_leak = _normalised(c_grad, c_leak, g_sq / e_sq, kappa)  # eqB4
     c_leak *= e_norm
-    m = 1.0 + (c_grad * math.sqrt(np.vdot(d, d) * np.vdot(z_prev, z_prev))
-               + c_leak * w_norm) / limit                            # eqB2
+    m = 1.0 + (c_grad * math.sqrt(g_sq) + c_leak * w_norm) / limit   # eqB2
     k = c_leak / m
     lam = math.exp(-k)                                               # eqB3
     d *= (-math.expm1(-k) / k if k > 0.0 else 1.0) * c_grad / m
@@ -168,15 +180,26 @@ def _bounded_input_step(W, W_out, z_prev, dz, qdot, e, c_grad, c_leak, limit, w_
     return out
 
 
-def _bounded_output_step(W_out, z, dz, u, qdot, e, c_grad, c_leak, limit, w_norm):
-    """Return the bounded step of eq10 / eq261, G_k = e v_k^T, ||G||_F = |e| ||v||_F."""
+def _bounded_output_step(W_out, z, dz, u, qdot, e, c_grad, c_leak, limit, w_norm, kappa=0.0):
+    """
+    Return the bounded step of eq10 / eq261, G_k = e v_k^T, ||G||_F = |e| ||v||_F.
+
+    Its layer output y = sum_k W_out_k Phi_k is linear in W_out, so a step
+    c e v^T moves e^T y by c |e|^2 sum_k v_k . Phi_k; eqB4 uses
+    r = ||v||_F ||Phi||_F, which bounds it.
+    """
     e_norm = math.sqrt(e @ e)
     if e_norm == 0.0:
         return W_out
     v = z - dz * u
     v *= qdot[:, None]
+    v_sq = np.vdot(v, v)
+    if kappa > 0.0:                   # r = |v| |Phi| >= sum_k v_k . Phi_k (Cauchy-Schwarz)
+        phi = z * qdot[:, None]
+        c_grad, c_leak = _normalised(c_grad, c_leak, math.sqrt(v_sq * np.vdot(phi, phi)),
+                                     kappa)                            # eqB4
     c_leak *= e_norm
-    m = 1.0 + (c_grad * e_norm * math.sqrt(np.vdot(v, v)) + c_leak * w_norm) / limit
+    m = 1.0 + (c_grad * e_norm * math.sqrt(v_sq) + c_leak * w_norm) / limit
     k = c_leak / m
     lam = math.exp(-k)
     out = W_out * lam
@@ -205,6 +228,48 @@ def bounded_step(net, cache, qdot, module_errors, tracking_error_term, gains, ga
     g a b |e| > 1, and the gradient step grows without bound with the error
     and the gain (the region error of eq17 grows like dx^3 / b^2).
 
+    0. Loop-gain normalisation (``learning_gain_limit`` kappa > 0; off at
+       0).  Why a law that is stable for every alpha in continuous time
+       fails sampled and late: G is the gradient of e^T y in W (y the
+       output the law adapts: J_hat qdot for eq25/eq261, the network part of
+       the observer eq1/eq1a for eq9/eq10; eq10/eq261 with Phi - Phi' u for
+       Phi), so one step g alpha G moves e^T y by g alpha r |e|^2 with
+
+       .. math::
+
+           r = e^T \frac{\partial y}{\partial W}
+               \frac{\partial y}{\partial W}^T e / \|e\|^2
+             \le \|G\|_F^2 / \|e\|^2                                 \quad (eqB5)
+
+       (eq10/eq261: r = ||v||_F ||Phi||_F, v = Phi - Phi' u).  The control
+       law (eq16a: qdot = J_hat^+ xdot_d - ...) and the observers turn that
+       change of y into a change of the rate of e of the same size and the
+       opposite sign, so learning closes a loop e -> W -> y -> de/dt whose
+       gain per control step is mu = g alpha r.  In continuous time this
+       loop is the cross term that eq122 cancels, for any alpha.  Sampled
+       at period T with the error d steps late it is a delayed gradient
+       (LMS) loop, stable only for mu below a bound that falls with d:
+       mu < 2 with no delay (NLMS), of order 1 / d with delay.  r grows
+       with |qdot|^2 (every G carries qdot_k), and g with the step length:
+       a fixed alpha that learns well slowly at 500 Hz exceeds the bound
+       during a fast approach (alpha 1024, the lemniscate approach) or with
+       60 Hz poses 30 ms late (alpha 256, the ``camera`` condition,
+       g 8x larger per step).  The fix keeps the direction of eqB1 and
+       divides the layer's alpha by a scalar (both terms, as eqB2):
+
+       .. math::
+
+           \alpha' = \alpha / (1 + g\alpha r / \kappa)
+           \;\Rightarrow\; g\alpha' r < \kappa                        \quad (eqB4)
+
+       for every speed, step length and alpha.  Where g alpha r << kappa
+       (slow motion, small alpha) alpha' = alpha, the paper's law; at the
+       other end g alpha' G -> kappa G |e|^2 / ||G||^2 (to eqB5's bound),
+       the normalised (Kaczmarz / NLMS) step that removes at most the
+       fraction kappa of e^T y's error per step.  Because g is the step's
+       learning time, a longer control step gets a proportionally smaller
+       alpha' once the limit is reached: the learning rate scales with the
+       control period.  alpha' then enters eqB2 and eqB3 for alpha.
     1. Normalisation.  Like a normalised adaptive law, which divides the
        adaptation rate by a signal m >= 1 growing with the regressor, both
        terms of eqB1 are divided by one scalar per layer
@@ -218,20 +283,21 @@ def bounded_step(net, cache, qdot, module_errors, tracking_error_term, gains, ga
        the paper's law unchanged; by the triangle inequality
        ||eqB1 / m||_F < nu for every error and gain.
     2. Exact leakage.  With e, G and m frozen over the step, eqB1 / m is
-       linear in W, dW/ds = alpha G / m - kappa W with kappa = a b |e| / m;
+       linear in W, dW/ds = alpha G / m - gamma W with gamma = a b |e| / m;
        its exact solution over s in [0, g] (exponential Euler) is
 
        .. math::
 
            W^+ = \lambda W + \varphi\, g\alpha G / m,\quad
-           \lambda = e^{-g\kappa} \in (0, 1],\quad
-           \varphi = (1 - \lambda) / (g\kappa) \in (0, 1]              \quad (eqB3)
+           \lambda = e^{-g\gamma} \in (0, 1],\quad
+           \varphi = (1 - \lambda) / (g\gamma) \in (0, 1]              \quad (eqB3)
 
        so the leakage scales W by a factor in (0, 1] and never flips a
        sign.  To first order in g, eqB3 is the Euler step of eqB1 / m,
        hence of eqB1 itself where m ~ 1.
 
-    Bounds (per layer, any error, any alpha >= 0, beta >= 0):
+    Bounds (per layer, any error, any alpha >= 0, beta >= 0; with eqB4
+    also e^T dy < kappa |e|^2 per step to first order):
     ||W+ - W||_F <= (1 - lam) ||W|| + phi g a ||G|| / m
     <= g a (||G|| + b |e| ||W||) / m < g nu, hence
     **||W+||_F < ||W||_F + gain * weight_rate_limit**.  For beta |e| > 0,
@@ -249,6 +315,7 @@ def bounded_step(net, cache, qdot, module_errors, tracking_error_term, gains, ga
     if gain <= 0.0:
         return new_W + new_Wo
     limit = gain * g.weight_rate_limit
+    kappa = g.learning_gain_limit                                    # eqB4 (0: off)
     norms = weight_norms if weight_norms is not None else \
         [math.sqrt(np.vdot(a, a)) for a in net.arrays()]
     if modules:
@@ -257,33 +324,42 @@ def bounded_step(net, cache, qdot, module_errors, tracking_error_term, gains, ga
             e = module_errors[i]
             new_W[i] = _bounded_input_step(net.W[i], net.Wo[i], cache.z[i], cache.dz[i + 1],
                                            qdot, e, ai, ai * g.beta_module_input, limit,
-                                           norms[i])
+                                           norms[i], kappa)
             new_Wo[i] = _bounded_output_step(net.Wo[i], cache.z[i + 1], cache.dz[i + 1],
                                              cache.u[i + 1], qdot, e, ao,
-                                             ao * g.beta_module_output, limit, norms[n + i])
+                                             ao * g.beta_module_output, limit, norms[n + i],
+                                             kappa)
     E = tracking_error_term
     ai, ao = gain * g.alpha_tracking_input, gain * g.alpha_tracking_output
     new_W[n - 2] = _bounded_input_step(net.W[n - 2], net.W[n - 1], cache.z[n - 2],
                                        cache.dz[n - 1], qdot, E, ai,
-                                       ai * g.beta_tracking_input, limit, norms[n - 2])
+                                       ai * g.beta_tracking_input, limit, norms[n - 2], kappa)
     new_W[n - 1] = _bounded_output_step(net.W[n - 1], cache.z[n - 1], cache.dz[n - 1],
                                         cache.u[n - 1], qdot, E, ao,
-                                        ao * g.beta_tracking_output, limit, norms[n - 1])
+                                        ao * g.beta_tracking_output, limit, norms[n - 1],
+                                        kappa)
     return new_W + new_Wo
 
 
-def bounded_array_step(W, grad_rate, leak_rate, gain, nu):
+def bounded_array_step(W, grad_rate, leak_rate, gain, nu, kappa=0.0, alpha=0.0, e_norm=0.0):
     """
-    Return one bounded step (eqB2, eqB3) of dW/ds = grad_rate - leak_rate W.
+    Return one bounded step (eqB2-eqB4) of dW/ds = grad_rate - leak_rate W.
 
     For a law given as arrays (e.g. A5's back-propagated layers): grad_rate
     = alpha G (shape of W), leak_rate = alpha beta |e| >= 0, gain = the step's
-    learning time g, nu = weight_rate_limit.  Same bounds as bounded_step.
+    learning time g, nu = weight_rate_limit.  kappa > 0 (learning_gain_limit)
+    with alpha > 0 and e_norm = |e| > 0 applies eqB4 with r = |G|^2 / |e|^2.
+    Same bounds as bounded_step.
     """
     if gain <= 0.0:
         return W
-    m = 1.0 + (math.sqrt(np.vdot(grad_rate, grad_rate))
-               + leak_rate * math.sqrt(np.vdot(W, W))) / nu
+    g_sq = np.vdot(grad_rate, grad_rate)
+    if kappa > 0.0 and alpha > 0.0 and e_norm > 0.0:
+        s = 1.0 / (1.0 + gain * g_sq / (alpha * e_norm * e_norm * kappa))  # eqB4: g a r / kappa
+        grad_rate = grad_rate * s
+        leak_rate *= s
+        g_sq *= s * s
+    m = 1.0 + (math.sqrt(g_sq) + leak_rate * math.sqrt(np.vdot(W, W))) / nu
     k = gain * leak_rate / m
     lam = math.exp(-k)
     phi = -math.expm1(-k) / k if k > 0.0 else 1.0

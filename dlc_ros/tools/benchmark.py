@@ -70,7 +70,7 @@ def _parser():
                    help='ControllerConfig settings for the deep-network controllers of the '
                         'tracking suite (deep_*, A1, A5), e.g. --set beta_tracking_input=0')
     p.add_argument('--condition', nargs='+', metavar='NAME',
-                   help='tracking suite under sensing conditions: '
+                   help='tracking suite (and sweep: one more axis) under sensing conditions: '
                         f'{", ".join(CONDITION_NAMES)} or all')
     p.add_argument('--seeds', type=int, default=3,
                    help='seeds per run with --condition (sensor noise and priors; default 3)')
@@ -201,7 +201,8 @@ def _suite_sweep(args, out):
                           args.alphas or list(sweep.ALPHAS), args.betas or list(sweep.BETAS),
                           args.sweep_seeds, args.priors, laps=args.laps,
                           lap_period=8.0 if args.quick else None,
-                          extra=_overrides(args.set))
+                          extra=_overrides(args.set),
+                          sensing=_sweep_conditions(args))
     os.makedirs(args.out, exist_ok=True)
     rows = sweep.run(job_list, workers=args.workers, log=_log,
                      partial=os.path.join(args.out, 'sweep_rows.jsonl'))
@@ -209,6 +210,13 @@ def _suite_sweep(args, out):
     paths, text = sweep.write(rows, args.out, out['command'])
     out['sweep'] = {'out': paths, 'runs': len(rows)}
     return text + '\n\n' + '\n'.join(f'{k} written to {v}' for k, v in paths.items())
+
+
+def _sweep_conditions(args):
+    """Return the sweep's sensing conditions: --condition (all: every one), default ideal."""
+    if not args.condition:
+        return ('ideal',)
+    return tuple(CONDITION_NAMES) if 'all' in args.condition else tuple(args.condition)
 
 
 def _kinds(args):

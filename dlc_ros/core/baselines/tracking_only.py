@@ -24,7 +24,7 @@ eq25/eq261 vs eq25a/eq261a):
 Gains: alpha_tracking_input / beta_tracking_input for every layer below
 the output, alpha_tracking_output / beta_tracking_output for it, all
 scaled by eta as in the core (``eta_mode``) and integrated by the same
-``weight_step`` (Euler or update_laws.bounded_array_step, eqB2-eqB3).
+``weight_step`` (Euler or update_laws.bounded_array_step, eqB2-eqB4).
 Control law eq16 / eq16a.
 The estimated-error heads Wo stay in the network (so weights files of the
 deep controller load) but are unused.
@@ -124,6 +124,8 @@ class TrackingOnlyDeepController(StepPipeline):
             laws[i] = (c.alpha_tracking_input * grad, leak)
         gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
         if c.weight_step == 'bounded':                 # same weight_step as the deep controller
-            return [bounded_array_step(w, g, k, gain, c.weight_rate_limit)
-                    for w, (g, k) in zip(W, laws)]
+            alphas = [c.alpha_tracking_input] * (n - 1) + [c.alpha_tracking_output]
+            return [bounded_array_step(w, g, k, gain, c.weight_rate_limit,
+                                       c.learning_gain_limit, a, e_norm)
+                    for w, (g, k), a in zip(W, laws, alphas)]
         return [w + gain * (g - k * w) for w, (g, k) in zip(W, laws)]
