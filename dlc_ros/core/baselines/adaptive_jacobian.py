@@ -23,8 +23,22 @@ Y\Delta\theta`.  For :math:`V = \tfrac12\Delta x^T\Delta x +
 :math:`\dot V = -k_p \Delta x^T\Delta x \le 0`, so Delta x -> 0 (Barbalat)
 while theta_hat stays bounded.  The opposite sign makes V grow.
 
-Integration: explicit Euler at the control period, from the same theta_hat
-that produced the command.
+Integration: explicit Euler over the step's dt, from the same theta_hat that
+produced the command, normalised (a normalised gradient law):
+
+.. math::
+
+    \hat\theta \leftarrow \hat\theta + \frac{g\,Y^T\Delta x}{1 + \kappa\, g\,\|Y\|_F^2},
+    \qquad g = dt\,\max(L),
+
+so one step changes the predicted task velocity :math:`Y\hat\theta` by at
+most about :math:`\|\Delta x\|/\kappa`.  Why: the plain step's discrete loop
+gain :math:`dt\,L\,\|Y\|^2` is ~0.2 at 500 Hz but ~1.7 at 60 Hz with a
+30 ms late pose (the camera condition, docs/sensing.md), and the plain law
+diverged there (quick circle, seed 0: 173 mm, command guard at t = 6.7 s);
+after a 0.15 m tool the 150 mm error moved theta_hat so fast that J_hat
+passed a singularity.  A positive scalar factor keeps the law's sign (the
+Lyapunov argument above); ``normalisation`` kappa = 0 is the plain law.
 """
 
 import numpy as np
@@ -48,14 +62,16 @@ class AdaptiveJacobianController(StepPipeline):
     assumed by the structure; ``initial_theta`` (n_theta,) m: the initial
     length estimates (``regressor.names`` order; default the table's own
     lengths, i.e. no kinematic error); ``adaptation_gain`` L (scalar or
-    (n_theta,)) > 0.
+    (n_theta,)) > 0; ``normalisation`` kappa >= 0 of the step (module
+    docstring; 0 = plain explicit Euler).
     """
 
     name = 'A2_adaptive_jacobian'
     capabilities = frozenset({LEARNING})
 
     def __init__(self, config=None, num_joints=3, task_dim=3, dh_table=None,
-                 fixed_angles=None, initial_theta=None, adaptation_gain=1000.0):
+                 fixed_angles=None, initial_theta=None, adaptation_gain=1000.0,
+                 normalisation=10.0):
         """Build the regressor and set the initial estimates."""
         super().__init__(config, num_joints, task_dim)
         if task_dim != 3:
@@ -73,6 +89,10 @@ class AdaptiveJacobianController(StepPipeline):
         if not np.all(np.isfinite(gain)) or np.any(gain <= 0.0):
             raise ValueError(f'adaptation_gain must be finite and > 0, got {adaptation_gain}')
         self.adaptation_gain = gain.copy()
+        if not normalisation >= 0.0 or not np.isfinite(normalisation):
+            raise ValueError(f'normalisation must be finite and >= 0, got {normalisation}')
+        self.normalisation = float(normalisation)
+        self._gain_max = float(gain.max())
 
     def jacobian(self, q):
         """Return J_hat(q, theta_hat) (3, m)."""
@@ -100,6 +120,7 @@ class AdaptiveJacobianController(StepPipeline):
         return np.tensordot(self.theta, s.basis, axes=1)
 
     def learn(self, s):
-        """Return [theta_hat + dt L Y^T dx] (explicit Euler of the adaptation law)."""
+        """Return [theta_hat + dt L Y^T dx / m] (normalised Euler step, module docstring)."""
         Y = regressor_from_basis(s.basis, s.qdot)          # (3, n_theta)
-        return [self.theta + s.dt_learn * self.adaptation_gain * (Y.T @ s.dx)]
+        m = 1.0 + self.normalisation * s.dt_learn * self._gain_max * float(np.vdot(Y, Y))
+        return [self.theta + (s.dt_learn / m) * self.adaptation_gain * (Y.T @ s.dx)]
