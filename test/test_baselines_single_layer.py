@@ -29,6 +29,24 @@ def test_features_and_update_shapes():
     assert ctrl.W.shape == (3, 3, 16)
     with pytest.raises(ValueError, match='adaptation_gain'):
         SingleLayerController(adaptation_gain=0.0)
+    with pytest.raises(ValueError, match='normalisation'):
+        SingleLayerController(normalisation=-1.0)
+
+
+def test_normalised_step_bounds_the_change_of_the_predicted_velocity():
+    # |dJ_hat qdot| <= g |r|^2 |dx| / (1 + kappa g |r|^2) < |dx| / kappa, r = kron(qdot, phi),
+    # for any step size (a 60 Hz pose: dt = 1/60 s, a large gain); kappa = 0: the plain step.
+    q, qdot = HOME_Q3 + 0.1, np.array([0.3, -0.2, 0.4])
+    dx = np.array([2e-3, -1e-3, 1.5e-3])
+    change = {}
+    for kappa in (10.0, 0.0):
+        ctrl = SingleLayerController(ControllerConfig.tracking(), adaptation_gain=1000.0,
+                                     normalisation=kappa)
+        J0 = ctrl.jacobian(q)
+        ctrl.step(q, qdot, np.zeros(3), -dx, np.zeros(3), 1.0 / 60.0, 0.0)
+        change[kappa] = np.linalg.norm((ctrl.jacobian(q) - J0) @ qdot)
+    assert 0.0 < change[10.0] < np.linalg.norm(dx) / 10.0
+    assert change[0.0] > 10.0 * change[10.0]
 
 
 def test_learning_outside_the_fitted_region_beats_the_frozen_fit():

@@ -23,6 +23,15 @@ Delta W_k = W_k - W_hat_k, eq16a gives
 :math:`V = \tfrac12|\Delta x|^2 + \sum_k \mathrm{tr}(\Delta W_k^T\Delta W_k)/(2L)`
 the law cancels the Delta W terms, leaving
 :math:`\dot V = -k_p|\hat J^T\Delta x|^2 - k_s|\Delta x|_1 + \Delta x^T\epsilon`.
+
+Integration: explicit Euler over the step's dt, normalised as A2's
+(adaptive_jacobian): the step g = dt L is divided by
+1 + kappa g |qdot|^2 |phi|^2 (|r|^2 of the regressor r = kron(qdot, phi)),
+so one step changes J_hat qdot by less than |Delta x| / kappa.  Why: with
+60 Hz poses 30 ms late (the camera condition) the plain step's learning
+loop diverged (quick laps, seed 0: circle 94 mm, lemniscate 135 mm; with
+kappa = 10: 3.6 and 2.1 mm; ideal sensing 2.87 / 1.14 mm against 2.46 /
+0.82 mm plain).  ``normalisation`` kappa = 0 is the plain law.
 """
 
 import numpy as np
@@ -42,7 +51,8 @@ class SingleLayerController(StepPipeline):
 
     ``num_features`` h - 1 random sigmoid units plus a constant; inner
     weights V ~ N(0, feature_scale^2), offsets c ~ U(-pi, pi) feature_scale,
-    seeded by ``seed``.  ``adaptation_gain`` L > 0 (1/(m s) scale, see the update law).
+    seeded by ``seed``.  ``adaptation_gain`` L > 0 (1/(m s) scale, see the update law);
+    ``normalisation`` kappa >= 0 of the step (module docstring; 0 = plain Euler).
     Output weights start at zero unless given (or fitted with :meth:`fit`).
     """
 
@@ -50,13 +60,17 @@ class SingleLayerController(StepPipeline):
     capabilities = frozenset({LEARNING})
 
     def __init__(self, config=None, num_joints=3, task_dim=3, num_features=64,
-                 feature_scale=1.0, adaptation_gain=10.0, seed=0, activation='sigmoid'):
+                 feature_scale=1.0, adaptation_gain=10.0, seed=0, activation='sigmoid',
+                 normalisation=10.0):
         """Draw the fixed features and zero the output weights."""
         super().__init__(config, num_joints, task_dim)
         if num_features < 2:
             raise ValueError(f'num_features must be >= 2, got {num_features}')
         if not adaptation_gain > 0.0:
             raise ValueError(f'adaptation_gain must be > 0, got {adaptation_gain}')
+        if not (normalisation >= 0.0 and np.isfinite(normalisation)):
+            raise ValueError(f'normalisation must be finite and >= 0, got {normalisation}')
+        self.normalisation = float(normalisation)
         rng = np.random.default_rng(seed)
         self.sigma, _ = get_activation(activation)
         self.V = rng.normal(0.0, feature_scale, (num_features - 1, self.num_joints))
@@ -113,6 +127,8 @@ class SingleLayerController(StepPipeline):
                                self.config.ks)
 
     def learn(self, s):
-        """Return [W + dt L dx (phi qdot_k)^T] for every column k at once."""
+        """Return [W + dt L dx (phi qdot_k)^T / m] for every column k (normalised step)."""
         rate = s.dx[None, :, None] * (s.qdot[:, None, None] * s.phi[None, None, :])
-        return [self.W + s.dt_learn * self.adaptation_gain * rate]
+        g = s.dt_learn * self.adaptation_gain
+        m = 1.0 + self.normalisation * g * float(s.qdot @ s.qdot) * float(s.phi @ s.phi)
+        return [self.W + (g / m) * rate]
