@@ -104,6 +104,7 @@ class _Probe:
         from dlc_ros.ros import topics
         self.node = rclpy.create_node('dlc_benchmark_probe', context=ctx)
         self.states, self.commands = [], []
+        self.tracking = False
         sensor = topics.profile('sensor')
         topics.subscription(self.node, contract.JOINT_STATES, self._on_state, sensor)
         topics.subscription(self.node, contract.COMMANDS, self._on_command, sensor)
@@ -114,6 +115,8 @@ class _Probe:
 
     def _on_command(self, msg):
         self.commands.append(time.perf_counter())
+        if not self.tracking and any(msg.data):
+            self.tracking = True  # the trajectory arrived: the steady state starts
 
 
 def _session(mode, record, seconds, warmup, weights, rate, settings, startup_timeout=60.0):
@@ -138,10 +141,11 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
             prof = settings.profile_dir
             tag = f'{mode}{"_recording" if record else ""}'
             if record:
-                # the recorder stays on its default executor: under the EventsExecutor
-                # its spin_once failed ('SystemError: null argument to internal routine')
+                # under the EventsExecutor the recorder's spin_once failed ('SystemError:
+                # null argument to internal routine'): it keeps its default executor then
+                rec_ex = () if settings.executor == 'events' else ex
                 procs.append(_start('dlc_ros.recording.recorder_node', '--output',
-                                    os.path.join(tmp, 'run.mcap'), log_dir=tmp))
+                                    os.path.join(tmp, 'run.mcap'), *rec_ex, log_dir=tmp))
             procs.append(_start('dlc_ros.nodes.controller_node', *ex, log_dir=tmp, ros=(
                 f'weights_file:={weights}', 'variant:=tracking', 'kp_initial:=10.0',
                 'kp_final:=10.0', f'diagnostics_decimation:={settings.diagnostics_decimation}'),
@@ -157,9 +161,11 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
                 f'start_position:={home}', 'start_duration:=8.0',
                 f'min_subscribers:={2 if record else 1}')))
             deadline = time.monotonic() + startup_timeout
-            while len(probe.commands) < 10:
+            # the window starts after the trajectory arrived (a motion command): its
+            # 2501-point message costs the controller ~0.5 s, not a steady-state figure
+            while not probe.tracking:
                 if time.monotonic() > deadline:
-                    raise RuntimeError('the pipeline did not start (no commands)')
+                    raise RuntimeError('the pipeline did not start (no motion command)')
                 dead = [p for p in procs if p.poll() is not None]
                 if dead:
                     raise RuntimeError(f'{dead[0].log} exited '

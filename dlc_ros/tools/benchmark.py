@@ -47,6 +47,7 @@ import time
 from dlc_ros import robots
 from dlc_ros.bench.conditions import NAMES as CONDITION_NAMES
 from dlc_ros.cli import parse
+from dlc_ros.ros.executors import EXECUTORS
 
 TRAJECTORY_KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
 
@@ -101,7 +102,7 @@ def _parser():
                    help='rows of earlier sweeps (their sweep_rows.jsonl) analysed with this '
                         'one (the grid is extended, not rerun)')
     g = p.add_argument_group('pipeline suite (docs/realtime.md)')
-    g.add_argument('--executor', choices=('single', 'events'), default='single',
+    g.add_argument('--executor', choices=EXECUTORS, default='single',
                    help='rclpy executor of every pipeline process (default single)')
     g.add_argument('--diagnostics-decimation', type=int, default=1, metavar='N',
                    help="controller's diagnostics_decimation (default 1: every step)")
