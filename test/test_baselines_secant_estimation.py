@@ -57,7 +57,8 @@ def test_short_increments_accumulate_until_informative():
     # completes a chord of 3e-4 rad from the first sample and is used (exactly, J is linear).
     rng = np.random.default_rng(2)
     J_true = rng.normal(size=(3, 3))
-    ctrl = SecantJacobianController(np.eye(3), regularization=0.0, min_increment=2.5e-4)
+    ctrl = SecantJacobianController(np.eye(3), regularization=0.0, min_increment=2.5e-4,
+                                    max_jacobian_norm=10.0)
     d = np.array([1e-4, 0.0, 0.0])
     results = [feed(ctrl, k * d, J_true @ (k * d)) for k in range(4)]
     assert [r.learning_applied for r in results] == [False, False, False, True]
@@ -73,6 +74,23 @@ def test_measurement_noise_sets_the_shortest_useful_displacement():
     assert feed(ctrl, np.array([2.1e-3, 0, 0]), np.array([3e-3, 0, 0])).learning_applied
     with pytest.raises(ValueError, match='measurement_noise'):
         SecantJacobianController(np.eye(3), measurement_noise=-1.0)
+
+
+@pytest.mark.parametrize('method', ['broyden', 'rls'])
+def test_a_jump_of_the_measured_point_is_not_learned_and_restarts_the_chord(method):
+    # A 0.15 m jump over 1e-3 rad (a tool grasped) exceeds max_jacobian_norm |dq|: skipped;
+    # the next increment starts after the jump and is used.
+    J_true = np.diag([0.5, 0.7, 0.9])
+    ctrl = SecantJacobianController(J_true.copy(), method=method)
+    d = np.array([1e-3, 2e-3, -1e-3])
+    jump = np.array([0.0, 0.0, 0.15])
+    feed(ctrl, np.zeros(3), np.zeros(3))
+    res = feed(ctrl, d, J_true @ d + jump)
+    assert not res.learning_applied
+    np.testing.assert_array_equal(ctrl.J, J_true)
+    res = feed(ctrl, 2 * d, J_true @ (2 * d) + jump)
+    assert res.learning_applied
+    np.testing.assert_allclose(ctrl.J, J_true, atol=1e-9)
 
 
 @pytest.mark.parametrize('method, bound', [('broyden', 0.2e-3), ('rls', 1.0e-3)])

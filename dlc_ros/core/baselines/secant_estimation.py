@@ -32,9 +32,18 @@ the chord is long enough (with a 0.2 mm camera at 60 Hz a slow joint moves
 noisy sensor (``measurement_noise`` sigma > 0, m per axis, the sensor's
 datasheet figure) an increment is also too short until the displacement it
 predicts, |J_hat Delta q|, reaches ``INCREMENT_SNR`` sigma: the residual's
-noise (sigma sqrt(2) per axis) is then a tenth of the signal.  The estimate is local: it is what a
-numerical Jacobian estimator knows, not a function of q (``jacobian(q)``
-returns the current matrix for any q).
+noise (sigma sqrt(2) per axis) is then a tenth of the signal.
+
+A measured displacement that no motion can produce, |Delta x_meas| >
+``max_jacobian_norm`` |Delta q| + INCREMENT_SNR sigma (the point cannot move
+faster than its distance from the joint axes allows), is a jump of the
+measured point (a tool grasped, a marker moved), not information about J:
+it is not used and the next increment starts after it.  Without this gate
+one such increment (150 mm over 5e-3 rad) made RLS's estimate explode
+(command guard at the grasp, camera+tool, quick lemniscate, seed 2).
+
+The estimate is local: it is what a numerical Jacobian estimator knows, not
+a function of q (``jacobian(q)`` returns the current matrix for any q).
 """
 
 import numpy as np
@@ -56,7 +65,8 @@ class SecantJacobianController(StepPipeline):
     RLS ``forgetting`` rho in (0, 1], ``initial_covariance`` p0 (P = p0 I,
     1/rad^2) and ``covariance_limit`` on trace(P); ``min_increment`` (rad)
     and ``measurement_noise`` (m, per axis of x, 0 = exact) decide when an
-    increment is long enough to be used (module docstring).
+    increment is long enough to be used, ``max_jacobian_norm`` (m/rad) when
+    it is a jump of the measured point (module docstring).
 
     The estimate absorbing the newest increment is a candidate: the command
     uses it, and it (with P) is kept only if the step commits.
@@ -67,7 +77,7 @@ class SecantJacobianController(StepPipeline):
     def __init__(self, initial_jacobian, config=None, num_joints=3, task_dim=3,
                  method='broyden', gamma=1.0, regularization=1e-9, forgetting=0.98,
                  initial_covariance=1e6, covariance_limit=1e6, min_increment=1e-7,
-                 measurement_noise=0.0):
+                 measurement_noise=0.0, max_jacobian_norm=2.0):
         """Set the initial estimate and the estimator's settings."""
         super().__init__(config, num_joints, task_dim)
         if method not in METHODS:
@@ -79,6 +89,8 @@ class SecantJacobianController(StepPipeline):
         if not (regularization >= 0.0 and initial_covariance > 0.0 and covariance_limit > 0.0):
             raise ValueError('regularization must be >= 0, initial_covariance and '
                              'covariance_limit > 0')
+        if not max_jacobian_norm > 0.0:
+            raise ValueError(f'max_jacobian_norm must be > 0 m/rad, got {max_jacobian_norm}')
         if not (min_increment >= 0.0 and 0.0 <= measurement_noise < 1.0):
             raise ValueError(f'min_increment must be >= 0 and measurement_noise in [0, 1) m, '
                              f'got {min_increment}, {measurement_noise}')
@@ -90,6 +102,7 @@ class SecantJacobianController(StepPipeline):
         self.covariance_limit = float(covariance_limit)
         self.min_increment = float(min_increment)
         self.min_displacement = INCREMENT_SNR * float(measurement_noise)
+        self.max_jacobian_norm = float(max_jacobian_norm)
         self.J = np.asarray(initial_jacobian, dtype=float).reshape(
             self.task_dim, self.num_joints).copy()
         self.P = self.initial_covariance * np.eye(self.num_joints)
@@ -123,10 +136,15 @@ class SecantJacobianController(StepPipeline):
     def estimate(self, s):
         """Return J_hat after absorbing the increment since the last sample (a candidate)."""
         s.J_new = s.P_new = None
+        s.jump = False
         last = self._last
         if last is None or not self.learning_enabled:
             return self.J
         dq, dxm = s.q - last[0], s.x - last[1]
+        reach = self.max_jacobian_norm * np.sqrt(np.dot(dq, dq)) + self.min_displacement
+        if np.dot(dxm, dxm) > reach * reach:
+            s.jump = True                  # the measured point jumped: restart after it
+            return self.J
         if np.dot(dq, dq) < self.min_increment ** 2:
             return self.J
         if self.min_displacement > 0.0:
@@ -148,7 +166,8 @@ class SecantJacobianController(StepPipeline):
 
     def commit(self, s):
         """Start the next increment here unless this one was too short; keep the RLS P."""
-        if self._last is None or s.J_new is not None or not self.learning_enabled:
+        if (self._last is None or s.J_new is not None or not self.learning_enabled
+                or getattr(s, 'jump', False)):
             self._last = (s.q.copy(), s.x.copy())
         if s.P_new is not None and s.J_new is not None:
             self.P = s.P_new
