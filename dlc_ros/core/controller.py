@@ -22,7 +22,7 @@ import numpy as np
 
 from dlc_ros.core import registry
 from dlc_ros.core.config import ControllerConfig
-from dlc_ros.core.control_law import control_command
+from dlc_ros.core.control_law import control_command_rows
 from dlc_ros.core.error_functions import region_terms_of_floats
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.observers import observer_step
@@ -126,15 +126,17 @@ class DeepJacobianController(StepPipeline):
 
     def command(self, s):
         """Return eq16 (region) or eq16a (tracking) from the current weights."""
-        c, dx = self.config, s.dx
+        c, dx = self.config, s.dx.tolist()
         if c.variant == 'tracking':
-            E, S, s.p_track = dx, np.sign(dx), 0.5 * float(dx @ dx)
+            E, S = dx, [(v > 0.0) - (v < 0.0) for v in dx]          # sgn
+            s.p_track = 0.5 * sum([v * v for v in dx])
+            s.E = s.dx
         else:
-            E, s.p_track, S = region_terms_of_floats(dx.tolist(), c.region_bound,
-                                                     c.region_exponent, c.sat_width)
-            E, S = np.array(E), np.array(S)
-        s.E = E
-        return control_command(s.J, s.J_pinv, s.xdot_d, E, S, s.kp, c.ks)
+            E, s.p_track, S = region_terms_of_floats(dx, c.region_bound, c.region_exponent,
+                                                     c.sat_width)
+            s.E = np.array(E)
+        return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), E, S, s.kp,
+                                    c.ks)
 
     def observe(self, s):
         """Advance the observers (eq1 / eq1a) with the measured qdot; not yet committed."""

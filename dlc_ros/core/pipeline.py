@@ -31,14 +31,16 @@ itself with its needs in dlc_ros.core.registry.
 
 import dataclasses
 import math
+from operator import mul
 
 import numpy as np
 
 from dlc_ros.contract import Level
 from dlc_ros.core.config import ConfigError, ControllerConfig
 from dlc_ros.core.error_functions import kp_ramp
-from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv, input_problem,
-                                 scale_to_velocity_limit, step_inputs)
+from dlc_ros.core.safety import (all_finite, condition_number, damped_pinv_p3,
+                                 damped_pinv_svd, input_problem, scale_to_velocity_limit,
+                                 step_inputs)
 
 OK, WARN, ERROR = Level.OK, Level.WARN, Level.ERROR
 
@@ -48,7 +50,7 @@ LEARNING = 'learning'              # learning_enabled switches something on
 REINITIALISE = 'reinitialise'      # reset_learning() re-draws the initial parameters
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(slots=True)
 class StepResult:
     """
     Outcome of one step; diagnostic arrays are NaN where not computed (ERROR).
@@ -91,12 +93,27 @@ class Step:
     Inputs q, qdot (m,), x, x_d, xdot_d (p,), dt, t; then norms (floats, one
     per parameter array, before the update), kp, dx = x - x_d,
     dt_learn = min(dt, max_step_dt), J (p, m), J_pinv (m, p), sv (singular
-    values), damped, qdot_cmd.  A hook may add its own attributes (e.g. a
-    forward pass) for the later hooks of the same step.
+    values, descending: a tuple or an array), damped, qdot_cmd; J_rows and
+    pinv_rows are J and J_pinv as lists of rows of floats (the short
+    vectors of a step are cheaper in floats than in numpy).  J_pinv is made
+    from pinv_rows when a hook first asks for it.  A hook may add its own
+    attributes (e.g. a forward pass) for the later hooks of the same step.
     """
 
     __slots__ = ('q', 'qdot', 'x', 'x_d', 'xdot_d', 'dt', 't', 'norms', 'kp', 'dx', 'dt_learn',
-                 'J', 'J_pinv', 'sv', 'damped', 'qdot_cmd', '__dict__')
+                 'J', 'J_rows', 'pinv_rows', '_pinv', 'sv', 'damped', 'qdot_cmd', '__dict__')
+
+    @property
+    def J_pinv(self):
+        """Return the damped pseudo-inverse (m, p) as an array."""
+        P = self._pinv
+        if P is None:
+            P = self._pinv = np.array(self.pinv_rows)
+        return P
+
+    @J_pinv.setter
+    def J_pinv(self, value):
+        self._pinv = value
 
 
 class StepPipeline:
@@ -196,7 +213,9 @@ class StepPipeline:
 
     def command(self, s):
         """Return qdot (m,) from s.J, s.J_pinv (default: resolved rate J^+ (xdot_d - k_p dx))."""
-        return s.J_pinv @ (s.xdot_d - s.kp * s.dx)
+        kp = s.kp
+        v = [a - kp * b for a, b in zip(s.xdot_d.tolist(), s.dx.tolist())]
+        return np.array([sum(map(mul, row, v)) for row in s.pinv_rows])
 
     def observe(self, s):
         """Advance (without committing) any observer state; runs with learning on or off."""
@@ -210,7 +229,7 @@ class StepPipeline:
 
     def diagnostics(self, s):
         """Return (estimated_errors (L, p), potentials (L + 1,)) of a good step."""
-        return self._no_errors, np.array([0.5 * float(s.dx @ s.dx)])
+        return self._no_errors, np.array([0.5 * float(np.dot(s.dx, s.dx))])
 
     # ------------------------------------------------------------------ step
     def _norms(self, arrays):
@@ -267,16 +286,36 @@ class StepPipeline:
         s.dt_learn = dt if dt <= c.max_step_dt else c.max_step_dt
 
         # estimate J_hat, then the control law on its damped pseudo-inverse
-        J = np.asarray(self.estimate(s), dtype=float)
-        if not all_finite(J):
+        J = self.estimate(s)
+        if type(J) is not np.ndarray or J.dtype != np.float64:
+            J = np.asarray(J, dtype=float)
+        if J.ndim == 2:
+            rows = J.tolist()
+            finite = math.isfinite(sum(map(sum, rows)))
+        else:
+            rows, finite = None, all_finite(J)
+        if not finite:
             return self._error('non-finite Jacobian estimate', kp,
                                latch=not self.jacobian_is_input, norms=norms)
-        s.J = J
-        s.J_pinv, s.sv, s.damped = damped_pinv(J, c.damping_sigma_threshold, c.damping_max)
+        s.J, s.J_rows = J, rows
+        fast = (damped_pinv_p3(rows, c.damping_sigma_threshold, c.damping_max)
+                if self.task_dim == 3 and J.shape == (3, self.num_joints) and J.shape[1] >= 3
+                else None)
+        if fast is not None:
+            s.pinv_rows, s.sv, s.damped = fast
+            s._pinv = None
+        else:       # the general path: other shapes, or beyond the closed form's accuracy
+            s._pinv, s.sv, s.damped = damped_pinv_svd(J, c.damping_sigma_threshold,
+                                                      c.damping_max)
+            s.pinv_rows = s._pinv.tolist()
         qdot_cmd = self.command(s)
 
         # safety: divergence guards latch, the velocity limit scales the whole vector
-        cmd_norm = math.sqrt(float(np.dot(qdot_cmd, qdot_cmd)))
+        values = qdot_cmd.tolist()
+        sq = 0.0
+        for v in values:
+            sq += v * v
+        cmd_norm = math.sqrt(sq)
         if not math.isfinite(cmd_norm):
             return self._error('non-finite joint velocity command', kp, latch=True,
                                norms=norms)
@@ -284,7 +323,7 @@ class StepPipeline:
             return self._error(f'command norm {cmd_norm:.4g} rad/s exceeds '
                                f'command_norm_limit = {c.command_norm_limit}', kp,
                                latch=True, norms=norms)
-        qdot_cmd, scaled = scale_to_velocity_limit(qdot_cmd, c.max_joint_velocity)
+        qdot_cmd, scaled = scale_to_velocity_limit(qdot_cmd, c.max_joint_velocity, values)
         s.qdot_cmd = qdot_cmd
 
         # learn from the same pre-update parameters; nothing is committed on ERROR

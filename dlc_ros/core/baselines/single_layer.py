@@ -38,8 +38,7 @@ import numpy as np
 
 from dlc_ros.core import registry
 from dlc_ros.core.activations import get_activation
-from dlc_ros.core.control_law import control_command
-from dlc_ros.core.error_functions import sign
+from dlc_ros.core.control_law import control_command_rows
 from dlc_ros.core.pipeline import LEARNING, StepPipeline
 
 
@@ -123,8 +122,9 @@ class SingleLayerController(StepPipeline):
 
     def command(self, s):
         """Return eq16a with the single-layer estimate."""
-        return control_command(s.J, s.J_pinv, s.xdot_d, s.dx, sign(s.dx), s.kp,
-                               self.config.ks)
+        dx = s.dx.tolist()
+        return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), dx,
+                                    [(v > 0.0) - (v < 0.0) for v in dx], s.kp, self.config.ks)
 
     def learn(self, s):
         """Return [W + dt L dx (phi qdot_k)^T / m] for every column k (normalised step)."""

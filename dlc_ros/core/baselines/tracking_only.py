@@ -33,7 +33,7 @@ deep controller load) but are unused.
 import numpy as np
 
 from dlc_ros.core import registry
-from dlc_ros.core.control_law import control_command, error_terms
+from dlc_ros.core.control_law import control_command_rows, error_terms
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
 from dlc_ros.core.update_laws import bounded_array_step, input_layer_rate, output_layer_rate
@@ -99,7 +99,8 @@ class TrackingOnlyDeepController(StepPipeline):
         c = self.config
         E, S = error_terms(s.dx, c.variant, c.region_bound, c.sat_width, c.region_exponent)
         s.E = E
-        return control_command(s.J, s.J_pinv, s.xdot_d, E, S, s.kp, c.ks)
+        return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), E.tolist(),
+                                    S.tolist(), s.kp, c.ks)
 
     def learn(self, s):
         """Return W_1..W_n after one weight step of the tracking-error laws (module doc)."""
