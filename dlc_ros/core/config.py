@@ -80,6 +80,12 @@ PARAMETER_SPECS = (
        'the layer\'s regressor energy, so the learning loop\'s gain per control step '
        'g alpha r stays below kappa whatever the step length, speed or alpha; 0: off '
        '(the paper\'s alpha), dimensionless', 0.0, 100.0),
+    _p('learning_error_limit', 'double', 0.0,
+       'm: the errors that drive the update laws (eq9-eq261: E and each module\'s E_hat) are '
+       'scaled down to this norm when larger (update_laws.limit_error), so a large but steady '
+       'error (a tool grasped: 150 mm) does not drive the leakage and gradient with its full '
+       'size and collapse J_hat; the control law still sees the whole error; 0: off (the '
+       'paper\'s laws)', 0.0, 10.0),
     _p('alpha_module_input', 'double', 1.0, 'alpha_l of eq9 (module input weights)',
        0.0, 1e6),
     _p('alpha_module_output', 'double', 1.0, 'alpha^o_l of eq10 (module output heads)',

@@ -28,7 +28,7 @@ from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.pipeline import (ERROR, LEARNING, OK, REINITIALISE, StepPipeline,
                                    StepResult, WARN, WEIGHTS_FILE)
-from dlc_ros.core.update_laws import bounded_step, euler_step
+from dlc_ros.core.update_laws import bounded_step, euler_step, limit_error
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 __all__ = ['DeepJacobianController', 'ERROR', 'OK', 'StepResult', 'WARN']
@@ -165,7 +165,11 @@ class DeepJacobianController(StepPipeline):
         c = self.config
         gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
         step = bounded_step if c.weight_step == 'bounded' else euler_step    # weight_step
-        return step(self.network, s.cache, s.qdot, s.E_hat, s.E, c, gain,
+        E_hat, E = s.E_hat, s.E
+        if c.learning_error_limit > 0.0:                  # learning_error_limit
+            E_hat, E = limit_error(E_hat, c.learning_error_limit), \
+                limit_error(E, c.learning_error_limit)
+        return step(self.network, s.cache, s.qdot, E_hat, E, c, gain,
                     c.estimated_error_learning, s.norms)
 
     def commit(self, s):

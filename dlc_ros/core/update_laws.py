@@ -38,6 +38,26 @@ import numpy as np
 WEIGHT_STEPS = ('euler', 'bounded')
 
 
+def limit_error(e, limit):
+    """
+    Return e (..., p) with each row scaled down to norm ``limit`` where longer (0: e).
+
+    ``learning_error_limit``: the update laws see at most this error.  Why: after
+    a 0.15 m tool is grasped the error jumps by 150 mm and stays large for a
+    while; eq9-eq261 with the full error (the leakage alpha beta |e| W and the
+    gradient) collapsed J_hat (|J_hat| 0.85 -> 0.30, cond 1e4 in 1.7 s) and
+    deep_tracking lost the path for good (quick circle, seed 0: 187 mm last
+    lap); limited to 10 mm: 6.4 mm.  The direction of e is kept.
+    """
+    if not limit > 0.0:
+        return e
+    e = np.asarray(e, dtype=float)
+    norms = np.sqrt(np.sum(e * e, axis=-1, keepdims=True))
+    if not np.any(norms > limit):
+        return e
+    return e * np.minimum(1.0, limit / np.maximum(norms, limit))
+
+
 def input_layer_rate(W, W_out, z_prev, dz, qdot, e, alpha, beta):
     """Return dW/dt of eq9 / eq25 (shape of W) for all columns."""
     back = np.matmul(e, W_out)                    # (m, h): W_out_k^T e

@@ -36,7 +36,8 @@ from dlc_ros.core import registry
 from dlc_ros.core.control_law import control_command_rows, error_terms
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
-from dlc_ros.core.update_laws import bounded_array_step, input_layer_rate, output_layer_rate
+from dlc_ros.core.update_laws import (bounded_array_step, input_layer_rate, limit_error,
+                                      output_layer_rate)
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 
@@ -105,6 +106,7 @@ class TrackingOnlyDeepController(StepPipeline):
     def learn(self, s):
         """Return W_1..W_n after one weight step of the tracking-error laws (module doc)."""
         c, net, cache, E, qdot = self.config, self.network, s.cache, s.E, s.qdot
+        E = limit_error(E, c.learning_error_limit)        # learning_error_limit (0: E)
         n = net.num_layers
         W = net.W
         e_norm = float(np.sqrt(np.dot(E, E)))
