@@ -20,6 +20,7 @@ dlc_controller:
     max_step_dt: 0.05
     weight_step: bounded
     weight_rate_limit: 1.0
+    learning_error_limit: 0.0     # m; 0 = the paper's laws (docs/sensing.md: grasping a tool)
     alpha_module_input: 1.0
     alpha_module_output: 1.0
     alpha_tracking_input: 1.0

@@ -86,11 +86,14 @@ def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
         ours = experiment_config.params(variant)
         diff = {k for k in paper if paper[k] != ours[k]}
         assert set(ours) == set(paper) and set(overrides) == diff  # overrides only
+        # tracking also limits the error its update laws see (docs/sensing.md: a tool grasped)
+        extra = {'learning_error_limit'} if variant == 'tracking' else set()
         assert diff == {f'{g}_{n}' for g in ('alpha', 'beta')
                         for n in ('module_input', 'module_output', 'tracking_input',
-                                  'tracking_output')}
+                                  'tracking_output')} | extra
         alpha, beta = gains[variant]
-        assert all(ours[k] == (alpha if k.startswith('alpha') else beta) for k in diff)
+        assert all(ours[k] == (alpha if k.startswith('alpha') else beta) for k in diff - extra)
+        assert all(ours[k] == 0.01 for k in extra)
 
 
 def test_summary_table_formats_rows():
