@@ -21,6 +21,7 @@ dlc_controller:
     weight_step: bounded
     weight_rate_limit: 1.0
     learning_error_limit: 0.0     # m; 0 = the paper's laws (docs/sensing.md: grasping a tool)
+    learning_gain_limit: 0.0       # eqB4 off: the paper's alpha (experiment_*.yaml: 0.16)
     alpha_module_input: 1.0
     alpha_module_output: 1.0
     alpha_tracking_input: 1.0
@@ -40,6 +41,7 @@ dlc_controller:
     sat_width: 0.001
     observer_sat_width: 0.001
     region_exponent: 2
+    region_error_limit: 0.0        # eqR1 off: the paper's eq17 (experiment_region.yaml: 0.1)
     damping_sigma_threshold: 0.02
     damping_max: 0.02
     max_joint_velocity: 1.0

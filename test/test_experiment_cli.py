@@ -77,23 +77,27 @@ def test_a_dying_child_is_named_with_its_log(tmp_path):
     assert children.stop(['broken'])['broken'] == 1
 
 
-def test_experiment_configs_differ_from_the_paper_only_in_alpha_beta():
+def test_experiment_configs_differ_from_the_paper_only_in_the_learning_settings():
     from dlc_ros.resources import config_file, read_params
-    gains = {'region': (4.0, 0.1), 'tracking': (4.0, 0.1)}   # docs/gains.md
+    # docs/gains.md: alpha, beta, the eqB4 loop-gain limit; region also eqR1's limit;
+    # tracking also limits the error its update laws see (docs/sensing.md: a tool grasped)
+    gains = {'region': (4096.0, 0.001), 'tracking': (4096.0, 0.001)}
+    extra = {'region': {'learning_gain_limit': 0.16, 'region_error_limit': 0.1},
+             'tracking': {'learning_gain_limit': 0.16, 'learning_error_limit': 0.01}}
     for variant in ('region', 'tracking'):
         paper = read_params(config_file(f'{variant}.yaml'))
         overrides = read_params(config_file(f'experiment_{variant}.yaml'))
         ours = experiment_config.params(variant)
         diff = {k for k in paper if paper[k] != ours[k]}
         assert set(ours) == set(paper) and set(overrides) == diff  # overrides only
-        # tracking also limits the error its update laws see (docs/sensing.md: a tool grasped)
-        extra = {'learning_error_limit'} if variant == 'tracking' else set()
-        assert diff == {f'{g}_{n}' for g in ('alpha', 'beta')
-                        for n in ('module_input', 'module_output', 'tracking_input',
-                                  'tracking_output')} | extra
+        gain_names = {f'{g}_{n}' for g in ('alpha', 'beta')
+                      for n in ('module_input', 'module_output', 'tracking_input',
+                                'tracking_output')}
+        assert diff == gain_names | set(extra[variant])
         alpha, beta = gains[variant]
-        assert all(ours[k] == (alpha if k.startswith('alpha') else beta) for k in diff - extra)
-        assert all(ours[k] == 0.01 for k in extra)
+        assert all(ours[k] == (alpha if k.startswith('alpha') else beta) for k in gain_names)
+        assert all(ours[k] == v for k, v in extra[variant].items())
+        assert paper['learning_gain_limit'] == 0.0 and paper['region_error_limit'] == 0.0
 
 
 def test_summary_table_formats_rows():

@@ -87,3 +87,23 @@ def test_euler_step_at_the_paper_region_gains_ends_with_non_finite_weights():
                     'lemniscate')
     print(f'euler region lemniscate: max |dx| {r["dx"] * 1e3:.1f} mm, {r["reason"]}')
     assert 'non-finite' in r['reason'] or 'weight_norm_limit' in r['reason']
+
+
+def test_experiment_gains_hold_under_camera_sensing_only_with_the_gain_limit():
+    """
+    eqB4 closed loop: the experiment's tracking gains under 60 Hz poses 30 ms late.
+
+    In-process (bench.tracking.run_one, ``camera`` condition, seed 0, 1 lap
+    of the lemniscate): with learning_gain_limit (config/experiment_tracking.yaml)
+    the lap stays within a few mm; with it off (the paper's alpha), the same
+    alpha diverges (docs/gains.md section 0).
+    """
+    limited = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
+                               log=lambda *_: None)
+    free = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
+                            log=lambda *_: None, deep_overrides={'learning_gain_limit': 0.0})
+    print(f'camera lemniscate lap 1: limited {limited["lap_rms_mm"]} mm, '
+          f'free {free["lap_rms_mm"]} mm diverged {free["diverged"]}')
+    assert not limited['diverged'] and not limited['error_steps']
+    assert limited['lap_rms_mm'][0] < 5.0
+    assert free['diverged'] or free['lap_rms_mm'][0] > 50.0

@@ -116,6 +116,11 @@ PARAMETER_SPECS = (
     _p('observer_sat_width', 'double', 0.001,
        'a_li of eq19 for the estimated errors (<= observer_bound), m', 1e-9, 10.0),
     _p('region_exponent', 'integer', 2, 'N of eq17 and eq11 (integer >= 2)', 2, 10),
+    _p('region_error_limit', 'double', 0.0,
+       'xi_max: each axis of the region error Delta xi (eq17) of the control law and of '
+       'eq25/eq261 is clipped to +-xi_max (the gradient of a potential that grows '
+       'linearly beyond it, eqR1 in controller.py), so a few-cm error no longer gives a '
+       'cubic command; 0: off (the paper\'s eq17), m', 0.0, 10.0),
     _p('damping_sigma_threshold', 'double', 0.02,
        'damped pseudo-inverse engages when the smallest singular value of J_hat is '
        'below this, m/rad', 1e-9, 10.0),

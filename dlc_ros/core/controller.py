@@ -125,7 +125,30 @@ class DeepJacobianController(StepPipeline):
         return s.cache.jacobian
 
     def command(self, s):
-        """Return eq16 (region) or eq16a (tracking) from the current weights."""
+        r"""
+        Return eq16 (region) or eq16a (tracking) from the current weights.
+
+        ``region_error_limit`` xi_max > 0 clips each axis of the region
+        error before it enters eq16 and eq25/eq261:
+
+        .. math::
+
+            \Delta\xi^s_i = \mathrm{clip}(\Delta\xi_i, -\xi_{max}, \xi_{max})
+              = \partial P^s / \partial \Delta x_i                     \quad (eqR1)
+
+        P^s the paper's region potential (whose gradient is eq17's
+        Delta xi) with its cubic growth replaced by a linear one from
+        |Delta xi_i| = xi_max on: still C^1, zero inside the bound b and
+        increasing outside it, so the Lyapunov argument of Section 3 reads
+        the same with Delta xi^s for Delta xi (both the control term and the
+        update laws use it), and the set it converges to (|Delta x_i| <= b)
+        is the same.  What changes is large errors: with N = 2,
+        |Delta xi_i| ~ |Delta x_i|^3 / b^2 gives k_p J_hat^T Delta xi of
+        100 rad/s at a 3 cm error (b = 1 mm), beyond command_norm_limit,
+        while eqR1 bounds the term by k_p |J_hat| sqrt(p) xi_max.  The
+        paper's experiment starts next to the lemniscate and never meets
+        such errors; this package's approach moves do.
+        """
         c, dx = self.config, s.dx.tolist()
         if c.variant == 'tracking':
             E, S = dx, [(v > 0.0) - (v < 0.0) for v in dx]          # sgn
@@ -134,6 +157,9 @@ class DeepJacobianController(StepPipeline):
         else:
             E, s.p_track, S = region_terms_of_floats(dx, c.region_bound, c.region_exponent,
                                                      c.sat_width)
+            lim = c.region_error_limit
+            if lim > 0.0:                                                # eqR1
+                E = [min(max(v, -lim), lim) for v in E]
             s.E = np.array(E)
         return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), E, S, s.kp,
                                     c.ks)
