@@ -16,7 +16,8 @@ ACTIVATIONS = ('sigmoid', 'tanh')
 def sigmoid(u):
     """Return the logistic function 1 / (1 + exp(-u)), elementwise (any shape)."""
     # Same value written through tanh: one ufunc, and no overflow for large |u|.
-    z = np.tanh(0.5 * u)
+    z = np.multiply(u, 0.5)
+    np.tanh(z, out=z)
     z *= 0.5
     z += 0.5
     return z

@@ -174,17 +174,14 @@ class DeepJacobianController(StepPipeline):
         s.e_hat = e_hat
         if c.variant == 'tracking':
             s.E_hat = e_hat
-            pots = np.empty(len(e_hat) + 1)
-            np.einsum('ij,ij->i', e_hat, e_hat, out=pots[:-1])
-            pots[:-1] *= 0.5
+            pots = [0.5 * sum([v * v for v in row]) for row in e_hat.tolist()]
         else:
             rows = [region_terms_of_floats(row, c.observer_bound, c.region_exponent)
                     for row in e_hat.tolist()]
             s.E_hat = np.array([r[0] for r in rows]).reshape(e_hat.shape)
-            pots = np.empty(len(rows) + 1)
-            pots[:-1] = [r[1] for r in rows]
-        pots[-1] = s.p_track
-        s.potentials = pots
+            pots = [r[1] for r in rows]
+        pots.append(s.p_track)
+        s.potentials = np.array(pots)
 
     def learn(self, s):
         """Return the weights after one step of the update laws (eq9-eq261 / eq9a-eq261a)."""

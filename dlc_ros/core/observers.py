@@ -98,9 +98,18 @@ def observer_step(x_hat, x_new, net_velocity, dt, kp, ks, variant, b, a, N):
     measured position; net_velocity (n-2, p) = sum_k Wo_lk Phi_lk.
     Returns (x_hat_new, estimated_errors) both (n-2, p), errors = x_new - x_hat_new.
     """
-    r = x_new[None, :] - x_hat - dt * net_velocity
-    e = implicit_correction(r, dt, kp, ks, variant, b, a, N)
-    return x_new[None, :] - e, e
+    r = x_new - x_hat
+    r -= dt * net_velocity
+    if variant == 'tracking':
+        # implicit_correction's closed form, in place: sgn(r) max(|r| - dt ks, 0) / (1 + dt kp)
+        e = np.abs(r)
+        e -= dt * ks
+        np.maximum(e, 0.0, out=e)
+        e /= 1.0 + dt * kp
+        np.copysign(e, r, out=e)
+    else:
+        e = implicit_correction(r, dt, kp, ks, variant, b, a, N)
+    return x_new - e, e
 
 
 def explicit_euler_observer_step(x_hat, x_new, x_old, net_velocity, dt, kp, ks,

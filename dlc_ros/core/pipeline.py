@@ -80,10 +80,9 @@ class StepResult:
 
     def learning_state(self):
         """Return the values of the controller's learning_state_labels()."""
-        return np.concatenate([
-            self.weight_norms, [self.kp], self.potentials,
-            [self.cond, float(self.damped), float(self.velocity_scaled),
-             float(self.learning_applied)]])
+        return np.array(self.weight_norms.tolist() + [self.kp] + self.potentials.tolist()
+                        + [self.cond, float(self.damped), float(self.velocity_scaled),
+                           float(self.learning_applied)])
 
 
 class Step:
