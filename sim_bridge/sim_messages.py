@@ -1,21 +1,21 @@
 """
-ROS message conversion for the ``sim`` node (DESIGN.md section 2).
+ROS messages of the ``sim`` node (DESIGN.md section 2).
 
-The node keeps one message object per topic and refills it every period
-(cheaper than building new ones at 500 Hz); these helpers do the filling.
-Stamps are integer nanoseconds of simulated time, so they are exact.
+The per-period messages (joint state, pose, /clock, /sim/jacobian) have a
+fixed layout (names, frame, dimensions): :class:`StateMessages` serializes
+each once and patches the stamp and the numbers in place every period
+(dlc_ros.ros.cdr), and the node publishes the bytes, which is what rclpy
+would send, without its per-field conversion.  Commands are decoded from
+the raw subscription the same way.  Stamps are integer nanoseconds of
+simulated time, so they are exact.
 """
 
-import array
 import math
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from dlc_ros.ros import cdr
 from dlc_ros.ros.diagnostics import LEVELS
 
 BASE_FRAME = 'base'
@@ -27,77 +27,60 @@ def stamp(nanoseconds):
     return Time(sec=sec, nanosec=nsec)
 
 
-def new_joint_state(joint_names):
-    """Return a JointState with the names set (the arm's joint order)."""
-    msg = JointState()
-    msg.name = list(joint_names)
-    return msg
+def split_ns(nanoseconds):
+    """Return (sec, nanosec) of a non-negative time in ns."""
+    return divmod(int(nanoseconds), 1_000_000_000)
 
 
-def fill_joint_state(msg, t, q, qdot, effort):
-    """Fill ``msg`` with time t (Time) and q, qdot, effort (n,)."""
-    msg.header.stamp = t
-    msg.position = array.array('d', q.tobytes())
-    msg.velocity = array.array('d', qdot.tobytes())
-    msg.effort = array.array('d', effort.tobytes())
-    return msg
+class StateMessages:
+    """The serialized per-period messages of an arm with ``joint_names`` (n joints)."""
+
+    def __init__(self, joint_names, jacobian_rows=3):
+        n = len(joint_names)
+        self.joint_state = cdr.JointStateTemplate(list(joint_names))
+        self.pose = cdr.pose_stamped(BASE_FRAME)
+        self.clock = cdr.clock()
+        # 3 x n row-major, labelled 'rows' and 'cols' (docs/interface.md)
+        self.jacobian = cdr.float64_multi_array(
+            jacobian_rows * n, [('rows', jacobian_rows, jacobian_rows * n), ('cols', n, n)])
+
+    def fill_joint_state(self, t_ns, q, qdot, effort):
+        """Return the JointState at t (ns) with q, qdot, effort (n,)."""
+        sec, nsec = split_ns(t_ns)
+        return self.joint_state.fill(sec, nsec, q.tolist(), qdot.tolist(), effort.tolist())
+
+    def fill_pose(self, t_ns, position, quat_xyzw):
+        """Return the PoseStamped at t (ns): position (3,) m, quaternion (x, y, z, w)."""
+        sec, nsec = split_ns(t_ns)
+        return self.pose.fill((*position, *quat_xyzw), sec, nsec)
+
+    def fill_clock(self, t_ns):
+        """Return the rosgraph_msgs/Clock at t (ns)."""
+        sec, nsec = split_ns(t_ns)
+        return self.clock.fill((), sec, nsec)
+
+    def fill_jacobian(self, jac):
+        """Return the Float64MultiArray of the p x n Jacobian ``jac`` (row-major)."""
+        return self.jacobian.fill(jac.ravel().tolist())
 
 
-def new_pose():
-    """Return a PoseStamped in frame ``base``."""
-    msg = PoseStamped()
-    msg.header.frame_id = BASE_FRAME
-    return msg
-
-
-def fill_pose(msg, t, position, quat_xyzw):
-    """Fill ``msg`` with time t, position (3,) m and quaternion (x, y, z, w)."""
-    msg.header.stamp = t
-    p, o = msg.pose.position, msg.pose.orientation
-    p.x, p.y, p.z = (float(v) for v in position)
-    o.x, o.y, o.z, o.w = (float(v) for v in quat_xyzw)
-    return msg
-
-
-def fill_clock(msg, t):
-    """Fill a rosgraph_msgs/Clock with time t."""
-    msg.clock = t
-    return msg
-
-
-def new_clock():
-    """Return an empty rosgraph_msgs/Clock."""
-    return Clock()
-
-
-def new_jacobian(rows, cols):
-    """Return a Float64MultiArray laid out as rows x cols row-major ('rows', 'cols')."""
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label='rows', size=rows, stride=rows * cols),
-                      MultiArrayDimension(label='cols', size=cols, stride=cols)]
-    return msg
-
-
-def fill_jacobian(msg, jac):
-    """Fill ``msg`` with the p x n Jacobian ``jac`` (row-major)."""
-    msg.data = array.array('d', jac.tobytes())
-    return msg
-
-
-def parse_command(msg, size):
+def parse_command(data, size):
     """
-    Return (command list or None, reason) for a Float64MultiArray command.
+    Return (command list or None, reason) for a serialized Float64MultiArray command.
 
     Mirrors forward_command_controller: the wrong number of values or any
     non-finite value rejects the whole message.
     """
-    data = msg.data
-    if len(data) != size:
-        return None, f'expected {size} joint velocities, got {len(data)}'
-    for i, v in enumerate(data):
+    try:
+        values = cdr.float64_multi_array_values(data)
+    except cdr.CdrError as exc:
+        return None, f'malformed message: {exc}'
+    if len(values) != size:
+        return None, f'expected {size} joint velocities, got {len(values)}'
+    for i, v in enumerate(values):
         if not math.isfinite(v):
             return None, f'non-finite value {v} at index {i}'
-    return list(data), ''
+    return list(values), ''
 
 
 def diagnostics(t, name, code, message, values, hardware_id):

@@ -56,6 +56,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -105,9 +106,7 @@ class SimNode(Node):
         self._pub_markers = topics.publisher(self, contract.SIM_MARKERS)
         self._markers = SimMarkers(self.sim.robot, self.p['marker_trail_length'])
         self._marker_gate = mk.RateGate(self.p['marker_rate'])
-        self._msg_js = sm.new_joint_state(self.sim.joint_names)
-        self._msg_pose, self._msg_clock = sm.new_pose(), sm.new_clock()
-        self._msg_jac = sm.new_jacobian(3, self.sim.num_joints)
+        self._msgs = sm.StateMessages(self.sim.joint_names)
         self._counts = dict(commands=0, dropped=0, lockstep_timeouts=0, overruns=0,
                             pose_dropped=0, command_timeouts=0, clamped_commands=0)
         self._window = dict(self._counts)
@@ -116,10 +115,11 @@ class SimNode(Node):
         self._got_command = False
         self._last_command_step = 0
         self._timed_out = False
+        # raw: decoded by sim_messages.parse_command (no rclpy message per command)
         self._sub_cmd = self.create_subscription(Float64MultiArray, COMMAND_TOPIC,
                                                  self._on_command,
                                                  topics.profile(COMMAND_TOPIC.sub_qos),
-                                                 callback_group=self._group)
+                                                 callback_group=self._group, raw=True)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=self._group)
         self._diag_wall = (time.monotonic(), 0)
         self.create_timer(self.p['diagnostics_period'], self._publish_diagnostics,
@@ -172,10 +172,13 @@ class SimNode(Node):
                                    if k in changed})
 
     # -------------------------------------------------------------- commands
-    def _on_command(self, msg):
+    def _on_command(self, data):
+        """Take a serialized command (bytes, or a Float64MultiArray from a test)."""
         if not self._started or self._finished():
             return  # not an answer to any state of ours (a watchdog zero, a stray publisher)
-        cmd, reason = sm.parse_command(msg, self.sim.num_joints)
+        if isinstance(data, Float64MultiArray):
+            data = serialize_message(data)
+        cmd, reason = sm.parse_command(data, self.sim.num_joints)
         if cmd is None:
             self._counts['dropped'] += 1
             self._last_drop_reason = reason
@@ -280,33 +283,39 @@ class SimNode(Node):
 
     # ------------------------------------------------------------ publishing
     def _publish_state(self):
-        sim = self.sim
-        t = sm.stamp(sim.step_count * self._period_ns)
-        self._pub_clock.publish(sm.fill_clock(self._msg_clock, t))
+        # A per-period message goes out only to matched subscriptions: every output is
+        # volatile, so a subscription joining later gets the next period's either way,
+        # and an unread DDS write costs as much as the rest of the period's Python.
+        sim, msgs = self.sim, self._msgs
+        t_ns = sim.step_count * self._period_ns
+        if self._pub_clock.get_subscription_count():
+            self._pub_clock.publish(msgs.fill_clock(t_ns))
         last = self.p['joint_state_last']
         if not last:
-            self._publish_joint_state(t)
+            self._publish_joint_state(t_ns)
         drop = self.p['pose_drop_probability']
         for sample in sim.pose_samples:  # none, one or (latency just lowered) several
             if drop > 0.0 and self._drop_rng.random() < drop:
                 self._counts['pose_dropped'] += 1
                 continue
-            self._pub_pose.publish(sm.fill_pose(
-                self._msg_pose, sm.stamp(sample.stamp_step * self._period_ns),
-                sample.position, sample.quaternion))
-        if self.p['publish_jacobian']:
-            self._pub_jac.publish(sm.fill_jacobian(self._msg_jac, sim.jacobian()))
+            if self._pub_pose.get_subscription_count():
+                self._pub_pose.publish(msgs.fill_pose(sample.stamp_step * self._period_ns,
+                                                      sample.position, sample.quaternion))
+        if self.p['publish_jacobian'] and self._pub_jac.get_subscription_count():
+            self._pub_jac.publish(msgs.fill_jacobian(sim.jacobian()))
         if last:    # the controller steps on the joint state: the rest of the step is there
-            self._publish_joint_state(t)
-        if self._marker_gate.due(sim.step_count * self._period_ns):
-            self._pub_markers.publish(self._markers.build(t, sim.q, sim.true_point_position,
+            self._publish_joint_state(t_ns)
+        if (self._marker_gate.due(t_ns) and self._pub_markers.get_subscription_count()):
+            self._pub_markers.publish(self._markers.build(sm.stamp(t_ns), sim.q,
+                                                          sim.true_point_position,
                                                           sim.jacobian()))
         self._last_publish_wall = time.monotonic()
 
-    def _publish_joint_state(self, t):
+    def _publish_joint_state(self, t_ns):
         sim = self.sim
-        self._pub_js.publish(sm.fill_joint_state(self._msg_js, t, sim.measured_q, sim.qdot,
-                                                 sim.effort))
+        if self._pub_js.get_subscription_count():
+            self._pub_js.publish(self._msgs.fill_joint_state(t_ns, sim.measured_q, sim.qdot,
+                                                             sim.effort))
 
     def _publish_diagnostics(self):
         now, steps = time.monotonic(), self.sim.step_count

@@ -91,6 +91,9 @@ class _FakeNode:
         class Pub:
             def publish(self, msg):
                 node.published.append(msg)
+
+            def get_subscription_count(self):
+                return 1  # a viewer is subscribed
         return Pub()
 
 

@@ -82,7 +82,7 @@ def test_sink_write_error_keeps_flushed_part_readable(tmp_path, monkeypatch):
         assert sink.put(channel, i, i, _payload(i))
         i += 1
         if i % 20 == 0:
-            wait_for(lambda: sink._queue.empty() or sink.error is not None, 5.0, 'the writer')
+            wait_for(lambda: sink.queued == 0 or sink.error is not None, 5.0, 'the writer')
     assert sink.error is not None and sink.error.errno == errno.ENOSPC, 'disk never filled'
     wait_for(lambda: errors, 5.0, 'on_error')
     assert len(errors) == 1

@@ -29,7 +29,8 @@ def test_cut_at_every_offset_recovers_a_growing_prefix(tmp_path):
     full = read_recording(path)
     assert full.complete and full.recovered == 150 * 6
     previous = 0
-    for cut in range(16, len(blob), max(1, len(blob) // 40)):
+    # (a cut inside the trailing magic keeps the whole footer: not a cut recording)
+    for cut in range(16, len(blob) - 8, max(1, len(blob) // 40)):
         part = tmp_path / 'cut.mcap'
         part.write_bytes(blob[:cut])
         rec = read_recording(part)

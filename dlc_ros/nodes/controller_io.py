@@ -8,6 +8,7 @@ Creates the subscriptions, publishers and services for a
 
 import time
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, Vector3Stamped
 import numpy as np
@@ -21,7 +22,7 @@ from dlc_ros.contract import (COMMANDS, DESIRED, DIAGNOSTICS, estimated_error, J
                               LEARNING_STATE, LEARNING_STATE_STAMPED, POSE, SIM_JACOBIAN,
                               Status, TRACKING_ERROR, TRAJECTORY)
 from dlc_ros.nodes.controller_markers import ControllerMarkers
-from dlc_ros.ros import conversions as cv
+from dlc_ros.ros import cdr
 from dlc_ros.ros.qos import (incompatible_qos_callbacks, OUTPUT_QOS, SENSOR_QOS,
                              trajectory_sub_qos)
 
@@ -39,18 +40,24 @@ class ControllerIO:
     def __init__(self, node, num_modules, sim_jacobian=False):
         self.node = node
         labels = node.core.learning_state_labels()
-        # the labelled layout is the same every step: build it once
-        self._state_msg = cv.labelled_array(labels, [0.0] * len(labels))
+        # Per-step messages are serialized once (fixed layout: labels, names, frame) and
+        # published as bytes with the stamp and values patched in (dlc_ros.ros.cdr): what
+        # rclpy would send, without its per-field Python conversion.
+        # learning_state: one labelled dimension per value (cv.labelled_array's layout)
+        self._state_cdr = cdr.float64_multi_array(len(labels), [(str(lb), 1, 1)
+                                                                for lb in labels])
         # the same values stamped and named (name[i] <-> position[i]; docs/interface.md)
-        self._stamped_msg = JointState(name=list(labels))
-        # per-step messages are built once and refilled (rclpy serialises on publish)
-        self._cmd_msg = Float64MultiArray()
+        self._stamped_cdr = cdr.JointStateTemplate([str(lb) for lb in labels],
+                                                   fields=('position',))
+        self._cmd_cdr = cdr.float64_multi_array(len(node.joints))
+        self._cmd_bytes = None      # the last command sent (re-sent by republish_command)
+        self.last_command = None    # its values (tuple)
         self.last_command_wall = float('-inf')
         self._steps = 0
-        self._desired_msg = cv.point_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
-        self._error_msg = cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
-        self._est_msgs = [cv.vector3_stamped(cv.sec_to_time(0.0), FRAME, (0.0, 0.0, 0.0))
-                          for _ in range(num_modules)]
+        self._desired_cdr = cdr.xyz_stamped(FRAME)
+        self._error_cdr = cdr.xyz_stamped(FRAME)
+        self._est_cdr = [cdr.xyz_stamped(FRAME) for _ in range(num_modules)]
+        self._js_decoder = cdr.JointStateDecoder()
         self.cmd = node.create_publisher(Float64MultiArray, COMMANDS, OUTPUT_QOS)
         self.desired = node.create_publisher(PointStamped, DESIRED, OUTPUT_QOS)
         self.error = node.create_publisher(Vector3Stamped, TRACKING_ERROR, OUTPUT_QOS)
@@ -61,8 +68,10 @@ class ControllerIO:
                                                    OUTPUT_QOS)
         self.markers = ControllerMarkers(node)
         self.diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS, OUTPUT_QOS)
-        self._subscribe(JointState, JOINT_STATES, node.on_joint_state, SENSOR_QOS)
-        self._subscribe(PoseStamped, POSE, node.on_pose, SENSOR_QOS)
+        # raw: decoded here (dlc_ros.ros.cdr), no rclpy message built per state
+        self._subscribe(JointState, JOINT_STATES, self._on_joint_state_raw, SENSOR_QOS,
+                        raw=True)
+        self._subscribe(PoseStamped, POSE, self._on_pose_raw, SENSOR_QOS, raw=True)
         self.trajectory_qos = trajectory_sub_qos(node.p['trajectory_durability'])
         self._subscribe(MultiDOFJointTrajectory, TRAJECTORY, node.on_trajectory,
                         self.trajectory_qos)
@@ -74,7 +83,7 @@ class ControllerIO:
         node.create_service(SetBool, '~/pause', self._on_pause)
         node.create_service(Trigger, '~/reset', self._trigger(node.reset_hold))
 
-    def _subscribe(self, msg_type, topic, fn, qos):
+    def _subscribe(self, msg_type, topic, fn, qos, raw=False):
         """Subscribe ``topic`` (remappable) with a guarded callback and QoS event handling."""
         node = self.node
 
@@ -84,8 +93,19 @@ class ControllerIO:
                 node.board.count('incompatible_qos', count - 1)
             node.board.put('last_incompatible_qos', f'{topic}: {policy}')
         node.create_subscription(
-            msg_type, topic, self._guard(fn), qos,
+            msg_type, topic, self._guard(fn), qos, raw=raw,
             event_callbacks=incompatible_qos_callbacks(node, topic, qos, report))
+
+    def _on_joint_state_raw(self, data):
+        """Decode a serialized /joint_states message and hand it to the node."""
+        sec, nanosec, _, names, position, velocity, _ = self._js_decoder.decode(data)
+        self.node.on_joint_state_values(Time(sec=sec, nanosec=nanosec), names, position,
+                                        velocity)
+
+    def _on_pose_raw(self, data):
+        """Decode a serialized pose message and hand the position to the node."""
+        (sec, nanosec), _, values = cdr.pose_stamped_values(data)
+        self.node.on_pose_values(Time(sec=sec, nanosec=nanosec), np.array(values[:3]))
 
     def _guard(self, fn):
         """Wrap a callback: an unexpected exception zeroes the command instead of the node."""
@@ -112,16 +132,17 @@ class ControllerIO:
 
     def publish_command(self, cmd):
         """Publish a joint velocity command (len(joint_names),) in UR order."""
-        msg = self._cmd_msg
-        msg.data = np.asarray(cmd, dtype=float).tolist()
-        self.cmd.publish(msg)
+        values = tuple(np.asarray(cmd, dtype=float).tolist())
+        data = self._cmd_cdr.fill(values)
+        self.cmd.publish(data)
+        self._cmd_bytes, self.last_command = data, values
         self.last_command_wall = time.monotonic()
 
     def republish_command(self):
         """Publish the last command again (a state the simulator re-sent)."""
-        if not self._cmd_msg.data:
+        if self._cmd_bytes is None:
             return
-        self.cmd.publish(self._cmd_msg)
+        self.cmd.publish(self._cmd_bytes)
         self.last_command_wall = time.monotonic()
 
     def wait_for_command_acked(self, timeout):
@@ -155,27 +176,29 @@ class ControllerIO:
         self.publish_command(cmd)
         self._steps += 1
         if self._steps % self.node.p['diagnostics_decimation']:
-            self.markers.on_step(stamp, np.add(x_d, res.tracking_error), x_d, res.jacobian)
+            self.markers.on_step(stamp, None, x_d, res.jacobian, res.tracking_error)
             return
-        msg = self._desired_msg
-        msg.header.stamp = stamp
-        msg.point.x, msg.point.y, msg.point.z = _floats(x_d)
-        self.desired.publish(msg)
-        msg = self._error_msg
-        msg.header.stamp = stamp
-        msg.vector.x, msg.vector.y, msg.vector.z = _floats(res.tracking_error)
-        self.error.publish(msg)
-        for pub, msg, err in zip(self.estimated, self._est_msgs, res.estimated_errors):
-            msg.header.stamp = stamp
-            msg.vector.x, msg.vector.y, msg.vector.z = _floats(err)
-            pub.publish(msg)
-        values = res.learning_state().tolist()
-        self._state_msg.data = values
-        self.state.publish(self._state_msg)
-        self._stamped_msg.header.stamp = stamp
-        self._stamped_msg.position = values
-        self.state_stamped.publish(self._stamped_msg)
-        self.markers.on_step(stamp, np.add(x_d, res.tracking_error), x_d, res.jacobian)
+        # Each goes out only to matched subscriptions: the topics are volatile, so a
+        # subscription joining later gets the next step's either way, and a DDS write
+        # nobody reads costs ~5-20 us (docs/realtime.md).
+        sec, nanosec = stamp.sec, stamp.nanosec
+        if self.desired.get_subscription_count():
+            self.desired.publish(self._desired_cdr.fill(_floats(x_d), sec, nanosec))
+        if self.error.get_subscription_count():
+            self.error.publish(self._error_cdr.fill(_floats(res.tracking_error), sec,
+                                                    nanosec))
+        for pub, tpl, err in zip(self.estimated, self._est_cdr, res.estimated_errors):
+            if pub.get_subscription_count():
+                pub.publish(tpl.fill(_floats(err), sec, nanosec))
+        state, stamped = (self.state.get_subscription_count(),
+                          self.state_stamped.get_subscription_count())
+        if state or stamped:
+            values = res.learning_state().tolist()
+            if state:
+                self.state.publish(self._state_cdr.fill(values))
+            if stamped:
+                self.state_stamped.publish(self._stamped_cdr.fill(sec, nanosec, values))
+        self.markers.on_step(stamp, None, x_d, res.jacobian, res.tracking_error)
 
     def publish_diagnostics(self, msg):
         """Publish a DiagnosticArray."""

@@ -11,6 +11,7 @@ when the controller drops its trajectory, so nothing shows a path that is
 no longer followed.
 """
 
+import numpy as np
 from visualization_msgs.msg import MarkerArray
 
 from dlc_ros.contract import CONTROLLER_MARKERS
@@ -32,10 +33,12 @@ class ControllerMarkers:
         self._gate = mk.RateGate(mk.MARKER_RATE)
         self._path_gate = mk.RateGate(1.0 / PATH_PERIOD)
         self._path = None
+        self._path_msg = None
 
     def set_path(self, positions):
         """Take the positions (N, 3) of a newly accepted trajectory; drawn at the next step."""
         self._path = mk.decimate(positions, PATH_POINTS)
+        self._path_msg = None  # built at the first step, then re-stamped (1000 Points)
         self._path_gate = mk.RateGate(1.0 / PATH_PERIOD)
 
     def sync(self, trajectory_active, stamp):
@@ -46,13 +49,24 @@ class ControllerMarkers:
         self.pub.publish(mk.array([mk.delete(ns, stamp) for ns in
                                    ('desired_path', 'desired', 'jacobian_learned')]))
 
-    def on_step(self, stamp, x, x_d, jacobian):
-        """Publish what is due at step ``stamp``: x, x_d (3,) m, J_hat (3, m)."""
+    def on_step(self, stamp, x, x_d, jacobian, tracking_error=None):
+        """
+        Publish what is due at step ``stamp``: x, x_d (3,) m, J_hat (3, m).
+
+        ``x`` None: x = x_d + tracking_error, computed only when a marker is due.
+        """
         t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if not self.pub.get_subscription_count():
+            return  # nobody draws them (volatile: a viewer joining gets the next ones)
         if self._path is not None and self._path_gate.due(t_ns):
-            self.pub.publish(mk.array([mk.line_strip('desired_path', stamp, self._path,
-                                                     PATH_WIDTH)]))
+            if self._path_msg is None:
+                self._path_msg = mk.array([mk.line_strip('desired_path', stamp, self._path,
+                                                         PATH_WIDTH)])
+            self._path_msg.markers[0].header.stamp = stamp
+            self.pub.publish(self._path_msg)
         if self._gate.due(t_ns):
+            if x is None:
+                x = np.add(x_d, tracking_error)
             self.pub.publish(mk.array([
                 mk.sphere('desired', stamp, x_d, DESIRED_DIAMETER),
                 mk.ellipsoid('jacobian_learned', stamp, x, jacobian)]))

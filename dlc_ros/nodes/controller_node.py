@@ -19,7 +19,10 @@ Zero velocity is commanded (never a stale value) when: no trajectory yet
 (OK, idle), paused, a controlled joint is missing (ERROR), any input or result
 is non-finite (ERROR), dt is outside [dt_min, dt_max] (WARN), the pose is
 missing or older than ``pose_max_age`` (WARN), the watchdog sees no joint
-state / pose within its timeout (WARN), and at shutdown.  Rejected
+state / pose within its timeout (WARN), and at shutdown.  A state whose pose
+was lost while a later state's pose already arrived (a burst) steps on the
+newest pose not after it, or is skipped (counted ``skipped_states``): never
+on a pose measured after the state.  Rejected
 trajectories (``dlc_ros.trajectory.validation``) are logged, counted on
 ``/diagnostics`` (WARN for one report) and the current motion is kept.
 
@@ -31,6 +34,7 @@ frozen, false = resume with observers reset).
 """
 
 import argparse
+import collections
 import math
 import sys
 import threading
@@ -60,6 +64,10 @@ from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
 
 
+#: poses kept besides the latest one (a burst of states can be overtaken by this many)
+OLDER_POSES = 16
+
+
 class ControllerNode(SafetyActions, WeightsServices, Node):
     """The ``dlc_controller`` node (see module docstring)."""
 
@@ -75,6 +83,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         self.joints = list(self.p['joint_names'])
         self.controlled = list(self.p['controlled_joints'])
         self._cmd_index = [self.joints.index(j) for j in self.controlled]
+        self._joints = cv.JointSelector(self.controlled)
         self.kind = self.p['controller_type']
         self.core, self.sim_jacobian, self._seed = choice.build_controller(
             self.kind, self.config, self.joints, self.controlled, self.p['weights_file'],
@@ -93,6 +102,8 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         self._last_t = None
         self._stamp = None
         self._pose = None
+        # the poses before the latest one (a state overtaken by a later pose steps on them)
+        self._older_poses = collections.deque(maxlen=OLDER_POSES)
         self._pending_js = None
         self.matcher = (PoseMatcher(max_gap=self.p['dt_max']) if self.p['pose_matching']
                         else None)
@@ -131,8 +142,11 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
 
     # ---------------------------------------------------------------- inputs
     def on_pose(self, msg):
-        """Store the measured tool0 position; step a joint state waiting for it."""
-        x = cv.pose_position(msg)
+        """Store the measured tool0 position of a PoseStamped; step a state waiting for it."""
+        self.on_pose_values(msg.header.stamp, cv.pose_position(msg))
+
+    def on_pose_values(self, stamp, x):
+        """Store the measured tool0 position x (3,) m of stamp (Time) (see on_pose)."""
         if not np.all(np.isfinite(x)):
             reason = f'non-finite pose {x.tolist()} dropped'
             self.get_logger().error(f'{reason}: zero velocity commanded',
@@ -151,30 +165,37 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
             self.io.publish_command(self._zero)
             return
         with self._lock:
+            t_pose = cv.stamp_to_sec(stamp)
             self._last_pose_wall = time.monotonic()
-            self._pose_after_watchdog(cv.stamp_to_sec(msg.header.stamp))
+            self._pose_after_watchdog(t_pose)
             if self.matcher is not None:  # used at the next joint state
-                self.matcher.add_pose(cv.stamp_to_sec(msg.header.stamp), x)
+                self.matcher.add_pose(t_pose, x)
                 return
-            self._pose = (x, cv.stamp_to_sec(msg.header.stamp))
+            if self._pose is not None:
+                self._older_poses.append(self._pose)
+            self._pose = (x, t_pose)
             pending = self._pending_js
             if pending is not None and self._pose[1] >= pending[0]:
                 self._pending_js = None
                 self._control(*pending)
 
     def on_joint_state(self, msg):
-        """Gate a joint state (names, finiteness, dt) and step the core on it."""
+        """Gate a JointState (names, finiteness, dt) and step the core on it."""
+        self.on_joint_state_values(msg.header.stamp, msg.name, msg.position, msg.velocity)
+
+    def on_joint_state_values(self, stamp, names, position, velocity):
+        """Gate a joint state given as stamp (Time), names and sequences (see on_joint_state)."""
         with self._lock:
             self._last_js_wall = time.monotonic()
-            self._stamp = msg.header.stamp
-            q, qdot, reason = cv.joint_state_arrays(msg, self.controlled)
+            self._stamp = stamp
+            q, qdot, reason = self._joints.select(names, position, velocity)
             if reason:
                 return self._fault(Status.REJECTED_JOINT_STATE, reason, 'rejected_joint_states')
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
                 return self._fault(Status.REJECTED_JOINT_STATE,
                                    'non-finite joint position or velocity',
                                    'rejected_joint_states')
-            t = cv.stamp_to_sec(msg.header.stamp)
+            t = cv.stamp_to_sec(stamp)
             if self._discontinuous(t, q):
                 return  # clock backwards or a joint jump: trajectory dropped, holding
             first = self._last_t is None
@@ -199,11 +220,11 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
                                    f'dt = {dt:.3g} s > dt_max = {self.p["dt_max"]}: '
                                    'step skipped, observers reset', 'rejected_dt')
             if self.matcher is not None:
-                return self._control_matched(t, msg.header.stamp, q, qdot, dt)
+                return self._control_matched(t, stamp, q, qdot, dt)
             if self.p['sync_pose'] and (self._pose is None or self._pose[1] < t):
-                self._pending_js = (t, msg.header.stamp, q, qdot, dt)
+                self._pending_js = (t, stamp, q, qdot, dt)
                 return
-            self._control(t, msg.header.stamp, q, qdot, dt)
+            self._control(t, stamp, q, qdot, dt)
 
     def on_sim_jacobian(self, msg):
         """Store the simulator's true Jacobian (known_jacobian only)."""
@@ -248,6 +269,14 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         if self._pose is None:
             return self._zero_out(Status.NO_POSE)
         x, t_pose = self._pose
+        if t_pose > t and self.matcher is None:
+            # a later state's pose overtook this state (its own pose was lost in a burst):
+            # step on the newest pose not after it, or skip it (a newer state is here)
+            older = next((p for p in reversed(self._older_poses) if p[1] <= t), None)
+            if older is None:
+                self.board.count('skipped_states')
+                return
+            x, t_pose = older
         age = t - t_pose
         if age > self.p['pose_max_age']:
             self._primed = False
@@ -351,6 +380,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
             # state starts a fresh dt chain (not refused as 'backwards'), with a new pose
             self._last_t = None
             self._pending_js = self._pose = None
+            self._older_poses.clear()
             if self.matcher is not None:
                 self.matcher.reset()
             self.board.count('watchdog_zeros')

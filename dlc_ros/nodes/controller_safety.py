@@ -99,6 +99,7 @@ class SafetyActions:
         self._last_t = t
         if self._pose is not None and self._pose[1] > t:
             self._pose = None
+        self._older_poses.clear()
         self._zero_out(*self.hold.idle_status())
         return True
 

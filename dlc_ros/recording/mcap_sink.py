@@ -1,12 +1,13 @@
 """
 Thread-safe MCAP writer in rosbag2's layout (no rclpy here).
 
-Messages are queued by the subscription callbacks (a cheap ``put``) and
-written by one writer thread, so a slow compression never stalls the
-executor and every queued message is written before :meth:`McapSink.close`
-returns (counts received == counts written).  Memory stays bounded: the
-queue blocks at ``max_queue`` entries and the open chunk is at most
-``chunk_size`` bytes before it is compressed and written.
+Messages are queued by the subscription callbacks (a cheap ``put``: a deque
+append, no thread wake-up per message) and written by one writer thread,
+which takes the whole queue every ``batch_period`` s, so a slow compression
+never stalls the executor and every queued message is written before
+:meth:`McapSink.close` returns (counts received == counts written).  Memory
+stays bounded: ``put`` blocks while ``max_queue`` entries wait and the open
+chunk is at most ``chunk_size`` bytes before it is compressed and written.
 
 Crash safety: every ``flush_period`` seconds the open chunk is closed and the
 file flushed, so after a SIGKILL, or a write error such as a full disk, the
@@ -20,7 +21,7 @@ dropped (:meth:`put` returns False) and :meth:`close` leaves the file as it
 is on disk instead of writing a summary it cannot write.
 """
 
-import queue
+import collections
 import threading
 import time
 
@@ -37,7 +38,7 @@ class McapSink:
     """One MCAP file being written: schemas, channels, messages and metadata."""
 
     def __init__(self, path, compression='zstd', chunk_size=1 << 20, flush_period=1.0,
-                 max_queue=100_000, on_error=None):
+                 max_queue=100_000, on_error=None, batch_period=0.02):
         if compression not in COMPRESSION:
             raise ValueError(f'compression {compression!r} not one of {sorted(COMPRESSION)}')
         if chunk_size < 1024 or flush_period <= 0.0 or max_queue < 1:
@@ -52,7 +53,11 @@ class McapSink:
         self._schemas = {}
         self._channels = {}  # id -> topic
         self.written = {}  # topic -> count
-        self._queue = queue.Queue(maxsize=max_queue)
+        self._queue = collections.deque()
+        self._max_queue = max_queue
+        self._wake = threading.Event()   # close(), or a full queue: write now
+        self._room = threading.Condition()
+        self._batch_period = batch_period
         self._flush_period = flush_period
         self._closed = False
         self._error = None
@@ -80,6 +85,11 @@ class McapSink:
         return channel_id
 
     @property
+    def queued(self):
+        """Return the number of messages waiting for the writer thread."""
+        return len(self._queue)
+
+    @property
     def error(self):
         """Return the exception that stopped the writer, or None."""
         return self._error
@@ -90,7 +100,12 @@ class McapSink:
             return False
         if self._closed:
             raise RuntimeError(f'McapSink for {self.path} is closed')
-        self._queue.put((channel_id, log_time, publish_time, data))
+        self._queue.append((channel_id, log_time, publish_time, data))
+        if len(self._queue) >= self._max_queue:
+            self._wake.set()
+            with self._room:
+                while len(self._queue) >= self._max_queue and self._error is None:
+                    self._room.wait(0.1)
         return True
 
     def add_metadata(self, name, values):
@@ -108,17 +123,19 @@ class McapSink:
 
     def _run(self):
         next_flush = time.monotonic() + self._flush_period
+        queue = self._queue
         try:
             while True:
-                timeout = max(0.0, next_flush - time.monotonic())
-                try:
-                    item = self._queue.get(timeout=timeout)
-                except queue.Empty:
-                    item = None
-                if item is _STOP:
-                    return
-                if item is not None:
+                self._wake.wait(max(0.0, min(self._batch_period,
+                                             next_flush - time.monotonic())))
+                self._wake.clear()
+                while queue:
+                    item = queue.popleft()
+                    if item is _STOP:
+                        return
                     self._write(item)
+                with self._room:
+                    self._room.notify_all()
                 if time.monotonic() >= next_flush:
                     with self._lock:
                         self._writer.flush()
@@ -131,11 +148,9 @@ class McapSink:
 
     def _drain(self):
         """Empty the queue after a failure (no put() blocks on a full queue)."""
-        try:
-            while True:
-                self._queue.get_nowait()
-        except queue.Empty:
-            pass
+        self._queue.clear()
+        with self._room:
+            self._room.notify_all()
 
     def close(self):
         """Write every queued message, the summary and statistics; return counts per topic."""
@@ -143,7 +158,8 @@ class McapSink:
             return dict(self.written)
         self._closed = True
         if self._error is None:
-            self._queue.put(_STOP)
+            self._queue.append(_STOP)
+            self._wake.set()
         self._thread.join()
         with self._lock:
             if self._error is None:

@@ -27,6 +27,10 @@ from dlc_ros.ros.executors import add_executor_argument, make_executor
 from dlc_ros.ros.spin import spin_until_shutdown
 
 
+#: s between two waits of the lean executor (recording latency, not loss)
+BATCH_PAUSE = 0.005
+
+
 def build_parser():
     """Return the command-line parser of ``recorder``."""
     parser = argparse.ArgumentParser(
@@ -117,14 +121,17 @@ def main(argv=None):
                         metadata={'dlc_ros': metadata} if metadata else None,
                         compression=args.compression, chunk_size=args.chunk_size,
                         flush_period=args.flush_period, include_hidden=args.include_hidden)
-    executor = make_executor(args.executor)
+    # drain: one wake-up takes every queued message of a topic (lean executor)
+    executor = make_executor(args.executor, drain=True)
     executor.add_node(node)
     code = 0
     try:
         recorder.start()
         node.get_logger().info(f'recording to {args.output}')
         node.create_timer(0.2, lambda: stop_on_failure(node, recorder, args.output))
-        spin_until_shutdown(executor)
+        # a pause between waits batches the ~10 messages of each control step into one
+        # wake-up (the DDS history of every topic holds ~1000 messages meanwhile)
+        spin_until_shutdown(executor, pause=BATCH_PAUSE if args.executor == 'lean' else 0.0)
     except (OSError, ValueError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
         code = 1

@@ -62,6 +62,37 @@ def joint_state_arrays(msg, wanted):
     return pos[idx], vel[idx], ''
 
 
+class JointSelector:
+    """
+    :func:`joint_state_arrays` on (names, position, velocity), the name lookup cached.
+
+    A driver sends the same names in every message, so the indices of the
+    ``wanted`` joints are looked up only when the names change.
+    """
+
+    def __init__(self, wanted):
+        self.wanted = list(wanted)
+        self._names = None
+        self._idx = None
+        self._missing = None
+
+    def select(self, names, position, velocity):
+        """Return (q (m,), qdot (m,), '') or (None, None, reason), as joint_state_arrays."""
+        n = len(names)
+        if len(position) != n or len(velocity) != n:
+            return None, None, (f'joint state has {n} names, {len(position)} positions and '
+                                f'{len(velocity)} velocities (need equal, velocities '
+                                'required)')
+        if names != self._names:  # a copy: a caller may refill its list in place
+            self._idx, self._missing = joint_indices(names, self.wanted)
+            self._names = list(names)
+        if self._missing:
+            return None, None, f'joint state lacks controlled joints {self._missing}'
+        pos = np.asarray(position, dtype=float)
+        vel = np.asarray(velocity, dtype=float)
+        return pos[self._idx], vel[self._idx], ''
+
+
 def pose_position(msg):
     """Return the position (3,) of a PoseStamped."""
     p = msg.pose.position

@@ -63,16 +63,22 @@ class StatusBoard:
         self._status = (Level.OK, Status.STARTING.text)
         self._code = Status.STARTING
         self._worst = None
+        self._last_set = None
         self._counters = {}
         self._values = {}
 
     def set(self, status, reason=None):
         """Set the current status (a Status code or a level) and its reason."""
-        level, reason, code = resolve(status, reason)
         with self._lock:
-            self._status = (level, reason)
+            if (status, reason) == self._last_set:
+                # the same status again (every control step): nothing changes, as the
+                # report shows the worse of the current status and the worst event anyway
+                return
+            level, text, code = resolve(status, reason)
+            self._status = (level, text)
             self._code = code
-            self._note(level, reason)
+            self._note(level, text)
+            self._last_set = (status, reason)
 
     def event(self, status, reason=None, counter=None):
         """Record a transient event, such as a rejected message, keeping the status."""

@@ -15,8 +15,13 @@ EXECUTORS = ('single', 'events', 'lean')
 DEFAULT_EXECUTOR = 'single'
 
 
-def make_executor(kind=DEFAULT_EXECUTOR, context=None):
-    """Return a new executor of ``kind`` (one of EXECUTORS) for ``context``."""
+def make_executor(kind=DEFAULT_EXECUTOR, context=None, drain=False):
+    """
+    Return a new executor of ``kind`` (one of EXECUTORS) for ``context``.
+
+    ``drain`` (lean only): take every queued message of a ready subscription
+    per wait (throughput before latency: the recorder).
+    """
     if kind == 'single':
         from rclpy.executors import SingleThreadedExecutor
         return SingleThreadedExecutor(context=context)
@@ -25,7 +30,7 @@ def make_executor(kind=DEFAULT_EXECUTOR, context=None):
         return EventsExecutor(context=context)
     if kind == 'lean':
         from dlc_ros.ros.lean_executor import LeanExecutor
-        return LeanExecutor(context=context)
+        return LeanExecutor(context=context, drain=drain)
     raise ValueError(f'executor {kind!r} is not one of {list(EXECUTORS)}')
 
 

@@ -20,6 +20,8 @@ executor:
   stay pending until taken) every EVENT_POLL_PERIOD s instead of on every
   wait: each event handler costs Python calls per wait, and a node has two
   per publisher and subscription;
+- with ``drain`` (the recorder), takes every queued message of a ready
+  subscription in that wait: one wake-up for a batch;
 - calls plain subscription and timer callbacks directly; services,
   clients, guard conditions, QoS events and coroutine callbacks go through
   rclpy's Task, as in the stock executor, so futures (``call_async``,
@@ -45,6 +47,8 @@ from rclpy.utilities import timeout_sec_to_nsec
 _MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
 #: s between two looks at the QoS events (they stay pending until taken)
 EVENT_POLL_PERIOD = 0.1
+#: most messages taken from one subscription in one wait with ``drain``
+DRAIN_LIMIT = 1000
 
 
 class _Entities:
@@ -87,8 +91,10 @@ class _Entities:
 class LeanExecutor(Executor):
     """Single-threaded executor: one cached wait set, every ready callback per wait."""
 
-    def __init__(self, *, context=None):
+    def __init__(self, *, context=None, drain=False):
         super().__init__(context=context)
+        #: take every queued message of a ready subscription per wait (a recorder), not one
+        self.drain = drain
         self._entities = None
         self._next_event_poll = 0.0
 
@@ -240,16 +246,17 @@ class LeanExecutor(Executor):
             h.__exit__(None, None, None)
 
     def _run_subscription(self, sub):
-        try:
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
-        except Exception:  # noqa: BLE001 - destroyed meanwhile (InvalidHandle)
-            self._entities = None
-            return
-        if taken is None:
-            return
-        args = (taken[0],) if sub._callback_type is _MESSAGE_ONLY else taken
-        self._call(sub.callback, args)
+        for _ in range(DRAIN_LIMIT if self.drain else 1):
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            except Exception:  # noqa: BLE001 - destroyed meanwhile (InvalidHandle)
+                self._entities = None
+                return
+            if taken is None:
+                return
+            args = (taken[0],) if sub._callback_type is _MESSAGE_ONLY else taken
+            self._call(sub.callback, args)
 
     def _run_timer(self, tmr):
         try:

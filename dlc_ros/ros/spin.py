@@ -19,16 +19,25 @@ argument; that surfaces as ``RCLError`` or a pybind ``RuntimeError`` instead of
 import signal
 import sys
 import threading
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
-def spin_until_shutdown(executor, context=None, period=0.1):
-    """Spin ``executor`` until its context shuts down; return normally then."""
+def spin_until_shutdown(executor, context=None, period=0.1, pause=0.0):
+    """
+    Spin ``executor`` until its context shuts down; return normally then.
+
+    ``pause`` > 0 s: sleep that long after each spin (batching for a recorder).
+    """
     ctx = context or rclpy.get_default_context()
     try:
-        if isinstance(executor, SingleThreadedExecutor):
+        if pause > 0.0:
+            while ctx.ok():
+                executor.spin_once(timeout_sec=period)
+                time.sleep(pause)
+        elif isinstance(executor, SingleThreadedExecutor):
             executor.spin()
         else:
             # rclpy's EventsExecutor (--executor events) did not deliver callbacks from
