@@ -31,8 +31,13 @@ Modes:
   only once the state topics have N matched subscriptions and the command
   topic a matched publisher; commands before that are ignored, and the state
   is re-sent only after ``lockstep_timeout``; with ``lockstep_end_time`` > 0
-  the node stops advancing there (issue 17: a deterministic start and end).
+  the node stops advancing there, after waiting (at most 5 s) until the
+  reliable readers acknowledged every state (issue 17: a deterministic start
+  and end, nothing lost by a lagging recorder when the node exits).
 
+The command subscription is reliable in lockstep and best effort in realtime
+(:func:`command_qos`: a reliable reader holds every newer command back until
+a lost one is repaired; the newest command is the one that counts).
 Commands follow forward_velocity_controller: a message with the wrong
 length or a non-finite value is dropped whole (throttled WARN log and
 /diagnostics) and the last valid command is held; values beyond the joint
@@ -47,14 +52,17 @@ Service ``~/reset`` (std_srvs/Trigger) puts the arm back at
 """
 
 import argparse
+import copy
 import sys
 import time
 
 import numpy as np
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
+from rclpy.qos import ReliabilityPolicy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
@@ -77,6 +85,7 @@ from sim_bridge.sim_ros_params import declare_all
 COMMAND_TOPIC = contract.COMMANDS
 MAX_CATCH_UP = 5
 REPUBLISH_PERIOD = 0.1  # s, initial state re-sent until a controller answers
+END_ACK_TIMEOUT = 5.0  # s, lockstep end: wait for the readers to acknowledge the states
 
 
 class SimNode(Node):
@@ -117,8 +126,7 @@ class SimNode(Node):
         self._timed_out = False
         # raw: decoded by sim_messages.parse_command (no rclpy message per command)
         self._sub_cmd = self.create_subscription(Float64MultiArray, COMMAND_TOPIC,
-                                                 self._on_command,
-                                                 topics.profile(COMMAND_TOPIC.sub_qos),
+                                                 self._on_command, command_qos(self.lockstep),
                                                  callback_group=self._group, raw=True)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=self._group)
         self._diag_wall = (time.monotonic(), 0)
@@ -270,6 +278,26 @@ class SimNode(Node):
             self.sim.reset()
         if publish:
             self._publish_state()
+        if self._finished():
+            self._end_of_run()
+
+    def _end_of_run(self):
+        """
+        lockstep_end_time reached: wait (at most 5 s) until every state is acknowledged.
+
+        What a publisher's history holds when the process exits is lost, and
+        the session stops this node soon after the end: a recorder lagging on
+        a loaded machine would miss the last states (issue 17).  Acknowledged
+        means in the reader's queue; the recorder drains that at its stop.
+        """
+        deadline = time.monotonic() + END_ACK_TIMEOUT
+        for pub in (self._pub_js, self._pub_pose, self._pub_clock, self._pub_jac):
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(seconds=left)):
+                self.get_logger().warning(
+                    f'lockstep end: {pub.topic_name} not acknowledged by every reader '
+                    f'within {END_ACK_TIMEOUT:g} s')
+                return
 
     def _on_reset(self, request, response):
         self.sim.initial_positions = np.asarray(self.p['initial_positions'], dtype=float)
@@ -332,6 +360,25 @@ class SimNode(Node):
         self._pub_diag.publish(sm.diagnostics(
             sm.stamp(steps * self._period_ns), f'sim: {self.p["robot"]}', code, message,
             values, f'mujoco_{self.p["robot"]}'))
+
+
+def command_qos(lockstep):
+    """
+    Return the command subscription's QoS: reliable in lockstep, best effort in realtime.
+
+    In lockstep every command is a step: a lost one would stall the loop.
+    In realtime the newest command is the only one that matters, and a
+    reliable reader delivers in order: over a link that lost a command
+    (a partition, a flapping link) every newer command waited for its
+    repair, which takes until the writer's next heartbeat; the arm stood
+    still for 2.2 s after a 0.3 s outage and 7 s after 20 flaps while the
+    controller commanded (issue 17, faults N4 and N5).  Best effort matches
+    reliable and best-effort publishers alike.
+    """
+    qos = copy.copy(topics.profile(COMMAND_TOPIC.sub_qos))
+    if not lockstep:
+        qos.reliability = ReliabilityPolicy.BEST_EFFORT
+    return qos
 
 
 def status_of(new, drop_reason, timed_out, clamp=''):

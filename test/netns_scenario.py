@@ -10,18 +10,20 @@ its arrival time.  In the simulator's namespace, as child processes: the
 realtime simulator (command timeout on) and a recorder of what the simulator
 side sees (DIR/sim_side.mcap).
 
-The network weights are frozen (pre-trained near home, where the circle
-is): the cases measure the link, not learning after a disturbance (with
-learning on and the fault suite's gains, alpha = beta = 1, one run on a
-loaded machine drifted to 180 mm of tracking error after the flapping; the
-cause was not isolated).  Cases, one after the other while a slow circle is
-tracked: the link down
+The controller learns as in the experiment (``--frozen``: weights frozen):
+the learning settings of ``experiment --variant tracking`` (config/tracking.yaml
+with config/experiment_tracking.yaml, read by dlc_ros.experiment_config),
+pre-trained near home, where the circle is.  Cases, one after the other while
+a slow circle is tracked: the link down
 for 0.2 s, 2 s and 10 s; down, MTU 576, up again; 20 flaps in 5 s.  After
 each, when the controller's watchdog fired, the probe sends the trajectory
 again (a trajectory never resumes by itself after a watchdog recovery), as an
 operator would.  Per case DIR/scenario.json gets the wall times, what the
 controller commanded during the outage, when states came back and when
-tracking was within the bound again.
+tracking was within the bound again, the largest |dx| until then and the
+relative error of the learned Jacobian before the fault and at that time;
+after the last case the circle is tracked for ``HOLD`` s more (the largest
+|dx| then: no drift after the faults).
 """
 
 import argparse
@@ -34,13 +36,17 @@ from faults_support import Loop, stamp_sec
 from harness import NodeProcess, RosHarness, wait_for
 import numpy as np
 
-from dlc_ros.robots.ur5e import HOME_Q, tool0_position
+from dlc_ros import experiment_config
+from dlc_ros.robots.ur5e import HOME_Q, position_jacobian, tool0_position
 from dlc_ros.tools.two_hosts import CTL, SIM, TwoHosts
 
 RADIUS, PERIOD_CIRCLE, DURATION = 0.02, 8.0, 400.0  # m, s, s: a slow circle
 BOUND = 0.003  # m, |dx| counted as tracking again
 STEADY = 0.5  # s within BOUND to count as tracking
 LAG = 1.0  # s, executor lag allowed on the loaded machine (callbacks ran up to ~0.7 s late)
+HOLD = 20.0  # s of tracking after the last case
+#: learning settings taken from the experiment's tracking variant (GAIN_NAMES and these)
+LEARNING = ('learning_enabled', 'estimated_error_learning', 'control_period', 'max_step_dt')
 CASES = (('cut_0.2s', 'cut', 0.2), ('cut_2s', 'cut', 2.0), ('cut_10s', 'cut', 10.0),
          ('mtu_576', 'mtu', 576), ('flap_20x', 'flap', 20))
 
@@ -116,15 +122,43 @@ def wait_tracking(loop, t_from, what, timeout=60.0):
     as an operator would.
     """
     deadline = time.monotonic() + timeout
+    sent = None  # accepted count when the last re-send went out: one re-send at a time
     while time.monotonic() < deadline:
         t = steady_after(loop.errors, t_from)
         if t is not None:
             return t
-        if not loop.ctrl.tracker.active:
+        accepted = loop.ctrl.board.counter('accepted_trajectories')
+        if not loop.ctrl.tracker.active and (sent is None or accepted > sent):
+            sent = accepted
             loop.send_trajectory(*circle())
             loop.resends += 1
         time.sleep(0.2)
     raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
+
+
+def learning_settings(frozen=False):
+    """Return the experiment's tracking learning settings (learning off if ``frozen``)."""
+    merged = experiment_config.params('tracking')
+    out = {k: merged[k] for k in (*experiment_config.GAIN_NAMES, *LEARNING) if k in merged}
+    if frozen:
+        out['learning_enabled'] = False
+    return out
+
+
+def jacobian_error(loop):
+    """Return ||J_hat - J|| / ||J|| of the controller's last step at the last joint state."""
+    res, js = loop.ctrl.last_result, loop.states.last()
+    if res is None or js is None:
+        return None
+    true = position_jacobian(np.asarray(js.position, dtype=float))[:, :3]
+    return float(np.linalg.norm(res.jacobian - true) / np.linalg.norm(true))
+
+
+def max_error_mm(errors, t0, t1):
+    """Return the largest |dx| (mm) arrived in [t0, t1] (None if none)."""
+    vals = [np.linalg.norm([m.vector.x, m.vector.y, m.vector.z]) for t, m in arrivals(errors)
+            if t0 <= t <= t1]
+    return round(1e3 * float(max(vals)), 3) if vals else None
 
 
 def run_case(loop, hosts, name, kind, value, log):
@@ -132,6 +166,7 @@ def run_case(loop, hosts, name, kind, value, log):
     ctrl = loop.ctrl
     t_ready = time.monotonic()
     wait_tracking(loop, t_ready, f'{name}: tracking within {BOUND * 1e3:g} mm before the fault')
+    jac_before = jacobian_error(loop)
     wd0 = ctrl.board.counter('watchdog_zeros')
     wall_down, t_down = time.time(), time.monotonic()
     if kind == 'cut':
@@ -150,7 +185,7 @@ def run_case(loop, hosts, name, kind, value, log):
                 hosts.set_link(up)
     wall_up, t_up = time.time(), time.monotonic()
     out = dict(name=name, kind=kind, value=value, wall_down=wall_down, wall_up=wall_up,
-               outage_s=t_up - t_down)
+               t_down=t_down, t_up=t_up, outage_s=t_up - t_down)
     wait_for(lambda: any(t > t_up for t, _ in arrivals(loop.states)), 60.0,
              f'{name}: joint states back')
     out['states_back_s'] = min(t for t, _ in arrivals(loop.states) if t > t_up) - t_up
@@ -170,6 +205,10 @@ def run_case(loop, hosts, name, kind, value, log):
     out['tracking_again_s'] = wait_tracking(
         loop, t_up, f'{name}: tracking within {BOUND * 1e3:g} mm again') - t_up
     out['resent'] = loop.resends > resends  # the watchdog recovery dropped the trajectory
+    out['max_error_after_mm'] = max_error_mm(loop.errors, t_up,
+                                             t_up + out['tracking_again_s'] + STEADY)
+    out['jacobian_error_before'] = jac_before
+    out['jacobian_error_after'] = jacobian_error(loop)
     if kind == 'mtu':
         accepted = ctrl.board.counter('accepted_trajectories')
         loop.send_trajectory(*circle())  # a large message over the small MTU
@@ -189,6 +228,9 @@ def main(argv=None):
     p.add_argument('--weights', required=True)
     p.add_argument('--out', required=True)
     p.add_argument('--cases', nargs='*', default=[c[0] for c in CASES])
+    p.add_argument('--frozen', action='store_true', help='learning off (weights frozen)')
+    p.add_argument('--hold', type=float, default=HOLD,
+                   help=f's of tracking after the last case (default {HOLD:g})')
     args = p.parse_args(argv)
     hosts = TwoHosts(args.name)
 
@@ -211,7 +253,7 @@ def main(argv=None):
             mode='realtime', command_timeout_enabled=True, command_timeout=0.1,
             diagnostics_period=0.1), controller=dict(
             weights_file=args.weights, joint_state_timeout=0.5, pose_timeout=0.5,
-            learning_enabled=False))
+            **learning_settings(args.frozen)))
         wait_for(lambda: len(loop.states) > 50, 60.0, 'joint states from the other host')
         loop.send_trajectory(*circle())
         loop.tracking(timeout=60.0)
@@ -220,6 +262,18 @@ def main(argv=None):
             if name in args.cases:
                 marks.append([time.monotonic(), name])
                 result['cases'].append(run_case(loop, hosts, name, kind, value, log))
+        # tracking goes on after the faults: the largest |dx| over HOLD s (no drift)
+        wait_tracking(loop, time.monotonic(), 'tracking after the last case')
+        t_hold = time.monotonic()
+        marks.append([t_hold, 'hold'])
+        while time.monotonic() - t_hold < args.hold:  # the Jacobian's error over time
+            time.sleep(min(5.0, args.hold))
+            result.setdefault('hold_jacobian_error', []).append(
+                [round(time.monotonic() - t_hold, 2), jacobian_error(loop)])
+        result['hold'] = dict(seconds=time.monotonic() - t_hold,
+                              max_error_mm=max_error_mm(loop.errors, t_hold, time.monotonic()),
+                              jacobian_error=jacobian_error(loop), resends=loop.resends)
+        result['learning'] = learning_settings(args.frozen)
         after = hosts.counters(CTL)
         result['link_rx_bytes'] = after['rx_bytes'] - before['rx_bytes']
         loop.assert_commands_safe()

@@ -4,12 +4,13 @@ Partitions and a bad link between the simulator's and the controller's hosts (fa
 Two network namespaces joined by a veth pair (``dlc_ros.tools.two_hosts``):
 the realtime simulator (100 Hz, command timeout 0.1 s) and a recorder of
 what the simulator side sees in one, the controller (joint-state and pose
-watchdog 0.5 s) and a probe in the other, discovery over the link
+watchdog 0.5 s, learning on with the experiment's tracking settings) and a
+probe in the other, discovery over the link
 (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, UDPv4 only).  ``netns_scenario.py``
-runs the cases one after the other while a slow 2 cm circle is tracked and
-writes what it measured; the tests below check it, and the simulator side
-from its recording.  Skipped, with the reason, where namespaces cannot be
-created.  About 1.5 min.
+runs the cases one after the other while a slow 2 cm circle is tracked,
+then tracks it for 20 s more, and writes what it measured; the tests below
+check it, and the simulator side from its recording.  Skipped, with the
+reason, where namespaces cannot be created.  About 2.5 min.
 """
 
 import json
@@ -30,9 +31,20 @@ pytest_plugins = ('faults_support',)  # fixture home_weights
 HERE = os.path.dirname(os.path.abspath(__file__))
 COMMAND_TIMEOUT = 0.1  # s, the simulator's in the scenario
 WATCHDOG = 0.5  # s, the controller's joint_state_timeout in the scenario
-#: measured bound (s from the link's return to |dx| < 3 mm for 0.5 s, re-send included);
-#: measured on 2 loaded cores 2026-12-15: see docs/faults.md N1-N5
-RECOVERY_BOUND = 15.0
+#: measured bounds (2 loaded cores, 2026-12-17, learning on; docs/faults.md N1-N5):
+#: s from the link's return to |dx| < 3 mm for 0.5 s after a watchdog recovery (the
+#: probe's re-send included; 0.9-9.7 s measured, the longest when ip itself took seconds)
+#: and when the trajectory went on (0.001-0.14 s; 1.0-5.9 s while the simulator's
+#: reliable command reader held every newer command back until a lost one was repaired)
+RECOVERY_BOUND, RESUME_BOUND = 15.0, 2.0
+#: largest |dx| from the link's return until tracking again, mm (0.1-4.1 measured; 9-40
+#: with the held-back commands, the arm standing still while the trajectory went on)
+TRANSIENT_BOUND = 10.0
+#: learned Jacobian's relative error ||J_hat - J|| / ||J|| at any time (0.015-0.070
+#: measured with and without faults; 0.14-0.47 when the controller learned while its
+#: commands were held back); the largest |dx| in the 20 s after the last case, mm
+#: (0.5-4.1 measured, 3.1 with the weights frozen)
+JACOBIAN_BOUND, HOLD_ERROR_BOUND = 0.15, 8.0
 
 
 @pytest.fixture(scope='module')
@@ -105,19 +117,44 @@ def test_link_down_zero_command_sim_stops_both_recover(scenario, name):
                              case['wall_up'])
         assert speed is not None and speed < 1e-3, speed
     assert case['states_back_s'] < 5.0
-    assert case['tracking_again_s'] < RECOVERY_BOUND
+    _assert_recovered(case)
+
+
+def _assert_recovered(case):
+    """Tracking again within the measured bound, without learning the outage's error."""
+    if case['watchdog_fired']:
+        # the clock moved on: the trajectory was dropped and the probe sent it again
+        assert case['resent']
+        assert case['tracking_again_s'] < RECOVERY_BOUND
+    else:
+        # the trajectory went on: the arm, stopped by the command timeout, catches up
+        assert not case['resent']
+        assert case['tracking_again_s'] < RESUME_BOUND
+    assert case['max_error_after_mm'] < TRANSIENT_BOUND
+    # learning went on through the outage without losing the Jacobian
+    assert case['jacobian_error_after'] < JACOBIAN_BOUND
 
 
 def test_link_back_with_mtu_576(scenario):
     case = _case(scenario, 'mtu_576')
     print(json.dumps(case))
     assert case['trajectory_over_small_mtu_accepted']
-    assert case['tracking_again_s'] < RECOVERY_BOUND
+    _assert_recovered(case)
 
 
 def test_link_flapping_20_times_in_5_s(scenario):
     case = _case(scenario, 'flap_20x')
     print(json.dumps(case))
-    assert 4.5 < case['outage_s'] < 15.0
+    assert 4.5 < case['outage_s'] < 20.0  # ip itself took up to 16 s under load
     assert case['states_back_s'] < 5.0
-    assert case['tracking_again_s'] < RECOVERY_BOUND
+    _assert_recovered(case)
+
+
+def test_tracking_holds_after_the_faults_learning_on(scenario):
+    result = scenario[0]
+    assert result['learning']['learning_enabled']
+    hold = result['hold']
+    print(json.dumps(hold), result.get('hold_jacobian_error'))
+    # the circle is still tracked after the faults and the learning has not drifted
+    assert hold['max_error_mm'] < HOLD_ERROR_BOUND
+    assert hold['jacobian_error'] < JACOBIAN_BOUND
