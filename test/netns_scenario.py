@@ -32,11 +32,13 @@ import os
 import sys
 import time
 
-from faults_support import Loop, stamp_sec
+from faults_support import Loop, PERIOD, stamp_sec
 from harness import NodeProcess, RosHarness, wait_for
 import numpy as np
 
 from dlc_ros import experiment_config
+from dlc_ros.core.config import PARAMETER_SPECS
+from dlc_ros.core.network import STRUCTURAL_SETTINGS
 from dlc_ros.robots.ur5e import HOME_Q, position_jacobian, tool0_position
 from dlc_ros.tools.two_hosts import CTL, SIM, TwoHosts
 
@@ -45,8 +47,6 @@ BOUND = 0.003  # m, |dx| counted as tracking again
 STEADY = 0.5  # s within BOUND to count as tracking
 LAG = 1.0  # s, executor lag allowed on the loaded machine (callbacks ran up to ~0.7 s late)
 HOLD = 20.0  # s of tracking after the last case
-#: learning settings taken from the experiment's tracking variant (GAIN_NAMES and these)
-LEARNING = ('learning_enabled', 'estimated_error_learning', 'control_period', 'max_step_dt')
 CASES = (('cut_0.2s', 'cut', 0.2), ('cut_2s', 'cut', 2.0), ('cut_10s', 'cut', 10.0),
          ('mtu_576', 'mtu', 576), ('flap_20x', 'flap', 20))
 
@@ -139,7 +139,12 @@ def wait_tracking(loop, t_from, what, timeout=60.0):
 def learning_settings(frozen=False):
     """Return the experiment's tracking learning settings (learning off if ``frozen``)."""
     merged = experiment_config.params('tracking')
-    out = {k: merged[k] for k in (*experiment_config.GAIN_NAMES, *LEARNING) if k in merged}
+    # every core setting but the network's structure (that comes with the weights file)
+    core = {spec.name for spec in PARAMETER_SPECS} - set(STRUCTURAL_SETTINGS)
+    out = {k: v for k, v in merged.items() if k in core}
+    # the experiment's gains per step (eta_mode per_step, learning_gain_limit per step) at
+    # this loop's 100 Hz: its period, not the experiment's 2 ms
+    out['control_period'] = PERIOD
     if frozen:
         out['learning_enabled'] = False
     return out

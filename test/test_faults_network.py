@@ -31,20 +31,21 @@ pytest_plugins = ('faults_support',)  # fixture home_weights
 HERE = os.path.dirname(os.path.abspath(__file__))
 COMMAND_TIMEOUT = 0.1  # s, the simulator's in the scenario
 WATCHDOG = 0.5  # s, the controller's joint_state_timeout in the scenario
-#: measured bounds (2 loaded cores, 2026-12-17, learning on; docs/faults.md N1-N5):
-#: s from the link's return to |dx| < 3 mm for 0.5 s after a watchdog recovery (the
-#: probe's re-send included; 0.9-9.7 s measured, the longest when ip itself took seconds)
-#: and when the trajectory went on (0.001-0.14 s; 1.0-5.9 s while the simulator's
-#: reliable command reader held every newer command back until a lost one was repaired)
+#: measured bounds (2 loaded cores, 2026-12-17, learning on, 2 runs with main's gains and 2
+#: with the earlier alpha 4, beta 0.1; docs/faults.md N1-N5): s from the link's return to
+#: |dx| < 3 mm for 0.5 s after a watchdog recovery (the probe's re-send included; 0.9-2.6 s,
+#: up to 9.7 s when ip itself took seconds) and when the trajectory went on (0.001-0.05 s;
+#: 1.0-5.9 s while the simulator's reliable command reader held every newer command back
+#: until a lost one was repaired)
 RECOVERY_BOUND, RESUME_BOUND = 15.0, 2.0
-#: largest |dx| from the link's return until tracking again, mm (0.1-4.1 measured; 9-40
+#: largest |dx| from the link's return until tracking again, mm (0.06-3.2 measured; 9-40
 #: with the held-back commands, the arm standing still while the trajectory went on)
 TRANSIENT_BOUND = 10.0
-#: learned Jacobian's relative error ||J_hat - J|| / ||J|| at any time (0.015-0.070
-#: measured with and without faults; 0.14-0.47 when the controller learned while its
-#: commands were held back); the largest |dx| in the 20 s after the last case, mm
-#: (0.5-4.1 measured, 3.1 with the weights frozen)
-JACOBIAN_BOUND, HOLD_ERROR_BOUND = 0.15, 8.0
+#: learned Jacobian's relative error ||J_hat - J|| / ||J|| after each case and at the end
+#: (0.015-0.175 measured, 0.015-0.070 with the earlier gains; 0.38-0.47 after the flapping
+#: when the controller learned while its commands were held back); the largest |dx| in the
+#: 20 s after the last case, mm (0.5-6.1 measured, 3.1 with the weights frozen)
+JACOBIAN_BOUND, HOLD_ERROR_BOUND = 0.25, 8.0
 
 
 @pytest.fixture(scope='module')
