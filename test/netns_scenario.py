@@ -176,20 +176,24 @@ def run_case(loop, hosts, name, kind, value, log):
     wall_down, t_down = time.time(), time.monotonic()
     if kind == 'cut':
         hosts.set_link(False)
+        wall_cut = time.time()  # ip itself can take a second or more on the loaded machine
         time.sleep(value)
         hosts.set_link(True)
     elif kind == 'mtu':
         hosts.set_link(False)
+        wall_cut = time.time()
         hosts.set_mtu(value)
         time.sleep(0.2)
         hosts.set_link(True)
     else:  # down at t0 + k 0.25 s, up 0.125 s later (ip itself takes time under load)
+        wall_cut = wall_down
         for k in range(int(value)):
             for up, at in ((False, 0.25 * k), (True, 0.25 * k + 0.125)):
                 time.sleep(max(0.0, t_down + at - time.monotonic()))
                 hosts.set_link(up)
     wall_up, t_up = time.time(), time.monotonic()
-    out = dict(name=name, kind=kind, value=value, wall_down=wall_down, wall_up=wall_up,
+    out = dict(name=name, kind=kind, value=value, wall_down=wall_down, wall_cut=wall_cut,
+               wall_up=wall_up,
                t_down=t_down, t_up=t_up, outage_s=t_up - t_down)
     wait_for(lambda: any(t > t_up for t, _ in arrivals(loop.states)), 60.0,
              f'{name}: joint states back')

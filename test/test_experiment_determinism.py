@@ -62,10 +62,22 @@ def _wall_clock_counters(out):
     return found
 
 
+def _recorder_lines(out):
+    """Return the recorder's end-of-run lines (drained backlog, counts of the loop topics)."""
+    path = os.path.join(out, 'tracking', 'logs', 'recorder.log')
+    if not os.path.exists(path):
+        return []
+    with open(path, encoding='utf-8', errors='replace') as f:
+        return [line.rstrip() for line in f if 'queued' in line or 'not acknowledged' in line
+                or line.lstrip().startswith(('/joint_states', '/forward_velocity'))]
+
+
 def _assert_identical(a, b):
     result = compare(_mcap(a), _mcap(b))
     for topic, (na, nb, diff) in result.items():
         print(f'{topic}: {na} / {nb}: {diff or "identical"}')
+    for out in (a, b):
+        print(f'{out}: {_recorder_lines(out)}')
     assert result['/joint_states'][0] > 10000  # the whole run, 500 Hz
     differ = {t: r for t, r in result.items() if r[2] is not None}
     assert not differ, (f'{differ}; wall-clock counters {_wall_clock_counters(a)} vs '
@@ -79,10 +91,11 @@ def test_two_lockstep_runs_record_identical_messages(one_host):
 @pytest.fixture(scope='module')
 def hosts():
     """Create the two namespaces (skip with the reason when they cannot be made here)."""
-    reason = two_hosts.available('dlcdetprobe')
+    reason = two_hosts.available(f'dlcdp{os.getpid() % 100000}')
     if reason:
         pytest.skip(reason)
-    with two_hosts.TwoHosts('dlcdet') as h:
+    # names of this process: another run of the test may hold 'dlcdet...' meanwhile
+    with two_hosts.TwoHosts(f'dlcdet{os.getpid() % 100000}') as h:
         yield h
 
 

@@ -31,16 +31,21 @@ pytest_plugins = ('faults_support',)  # fixture home_weights
 HERE = os.path.dirname(os.path.abspath(__file__))
 COMMAND_TIMEOUT = 0.1  # s, the simulator's in the scenario
 WATCHDOG = 0.5  # s, the controller's joint_state_timeout in the scenario
-#: measured bounds (2 loaded cores, 2026-12-17, learning on, 2 runs with main's gains and 2
+#: measured bounds (2 loaded cores, 2026-12-17, learning on, 3 runs with main's gains and 2
 #: with the earlier alpha 4, beta 0.1; docs/faults.md N1-N5): s from the link's return to
 #: |dx| < 3 mm for 0.5 s after a watchdog recovery (the probe's re-send included; 0.9-2.6 s,
 #: up to 9.7 s when ip itself took seconds) and when the trajectory went on (0.001-0.05 s;
-#: 1.0-5.9 s while the simulator's reliable command reader held every newer command back
-#: until a lost one was repaired)
-RECOVERY_BOUND, RESUME_BOUND = 15.0, 2.0
-#: largest |dx| from the link's return until tracking again, mm (0.06-3.2 measured; 9-40
-#: with the held-back commands, the arm standing still while the trajectory went on)
-TRANSIENT_BOUND = 10.0
+#: 3.2 s once, when the controller's host re-resolved the simulator's address after its
+#: interface came back up: ARP retransmits after 1 s, the commands waited that long)
+RECOVERY_BOUND, RESUME_BOUND = 15.0, 4.0
+#: largest |dx| from the link's return until tracking again, mm (0.06-3.2 measured, 16.3
+#: in the ARP case; 19-40 while the simulator's reliable command reader held every newer
+#: command back until a lost one was repaired)
+TRANSIENT_BOUND = 25.0
+#: s from the link's return to the simulator's first new command (its /diagnostics count,
+#: 0.1 s resolution): 0.00-0.09 measured, 0.93 in the ARP case; 1.1-2.1 s with the
+#: held-back commands (and 7 s without any during the flapping)
+COMMAND_BACK_BOUND = 1.5
 #: learned Jacobian's relative error ||J_hat - J|| / ||J|| after each case and at the end
 #: (0.015-0.175 measured, 0.015-0.070 with the earlier gains; 0.38-0.47 after the flapping
 #: when the controller learned while its commands were held back); the largest |dx| in the
@@ -51,16 +56,17 @@ JACOBIAN_BOUND, HOLD_ERROR_BOUND = 0.25, 8.0
 @pytest.fixture(scope='module')
 def scenario(home_weights, tmp_path_factory, ros_domain):
     """Run every case once; return (scenario.json dict, sim-side recording, out dir)."""
-    reason = two_hosts.available('dlcnetprobe')
+    reason = two_hosts.available(f'dlcnp{os.getpid() % 100000}')
     if reason:
         pytest.skip(reason)
     out = str(tmp_path_factory.mktemp('network'))
-    with two_hosts.TwoHosts('dlcnet') as hosts:
+    name = f'dlcnet{os.getpid() % 100000}'  # another run of the test may hold 'dlcnet...'
+    with two_hosts.TwoHosts(name) as hosts:
         env = hosts.env(two_hosts.CTL)
         env['ROS_DOMAIN_ID'] = str(ros_domain)
         env['PYTHONPATH'] = os.pathsep.join([os.path.dirname(HERE), env.get('PYTHONPATH', '')])
         cmd = [*hosts.prefix(two_hosts.CTL), sys.executable,
-               os.path.join(HERE, 'netns_scenario.py'), '--name', 'dlcnet',
+               os.path.join(HERE, 'netns_scenario.py'), '--name', name,
                '--weights', home_weights, '--out', out]
         with open(os.path.join(out, 'scenario.log'), 'w', encoding='utf-8') as log:
             subprocess.run(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=600)
@@ -92,6 +98,22 @@ def _sim_side(recording, t0, t1):
     return (max(counts) - min(counts) if counts else 0), (max(speeds) if speeds else None)
 
 
+def _first_command_after(recording, wall_up):
+    """Return s from ``wall_up`` to the simulator's next counted command (its diagnostics)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    rows = []
+    for m in recording.messages:
+        if m.topic == '/diagnostics' and m.log_time * 1e-9 >= wall_up - 0.2:
+            for st in deserialize_message(m.data, DiagnosticArray).status:
+                values = {kv.key: kv.value for kv in st.values}
+                if st.name.startswith('sim') and 'commands' in values:
+                    rows.append((m.log_time * 1e-9, int(values['commands'])))
+    for (_, n0), (t1, n1) in zip(rows, rows[1:]):
+        if n1 > n0 and t1 >= wall_up:
+            return t1 - wall_up
+    return None
+
+
 def test_the_traffic_crossed_the_link(scenario):
     result = scenario[0]
     assert result['link_rx_bytes'] > 1_000_000
@@ -114,15 +136,19 @@ def test_link_down_zero_command_sim_stops_both_recover(scenario, name):
             # stepped late on a loaded executor (up to 2.7 s seen), never 5 s late
             assert case['last_published_is_watchdog_zero']
         # the arm stood still (settled) for the rest of the outage
-        _, speed = _sim_side(recording, case['wall_down'] + COMMAND_TIMEOUT + 0.5,
+        # from when ip had cut the link (it can take a second or more under load)
+        _, speed = _sim_side(recording, case['wall_cut'] + COMMAND_TIMEOUT + 0.5,
                              case['wall_up'])
         assert speed is not None and speed < 1e-3, speed
     assert case['states_back_s'] < 5.0
-    _assert_recovered(case)
+    _assert_recovered(case, recording)
 
 
-def _assert_recovered(case):
+def _assert_recovered(case, recording):
     """Tracking again within the measured bound, without learning the outage's error."""
+    # commands cross the link again at once (none is held back for a lost one)
+    back = _first_command_after(recording, case['wall_up'])
+    assert back is not None and back < COMMAND_BACK_BOUND, back
     if case['watchdog_fired']:
         # the clock moved on: the trajectory was dropped and the probe sent it again
         assert case['resent']
@@ -140,7 +166,7 @@ def test_link_back_with_mtu_576(scenario):
     case = _case(scenario, 'mtu_576')
     print(json.dumps(case))
     assert case['trajectory_over_small_mtu_accepted']
-    _assert_recovered(case)
+    _assert_recovered(case, scenario[1])
 
 
 def test_link_flapping_20_times_in_5_s(scenario):
@@ -148,7 +174,7 @@ def test_link_flapping_20_times_in_5_s(scenario):
     print(json.dumps(case))
     assert 4.5 < case['outage_s'] < 20.0  # ip itself took up to 16 s under load
     assert case['states_back_s'] < 5.0
-    _assert_recovered(case)
+    _assert_recovered(case, scenario[1])
 
 
 def test_tracking_holds_after_the_faults_learning_on(scenario):
