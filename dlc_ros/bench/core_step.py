@@ -5,7 +5,9 @@ Times DeepJacobianController.step (m = 3, 3-24-24-24-3 sigmoid, n = 4, two
 estimated-error modules, learning on) inside a closed loop on a kinematic
 plant whose Jacobian is another network of the same shape, so the observer
 solve and the update laws see realistic, changing errors.  Only the step is
-timed (time.perf_counter_ns around each call).  Target: median <= 100 us.
+timed (time.perf_counter_ns around each call).  Issue 16's targets for
+``benchmark core`` (bench.compute, the UR5e plant): deep_tracking median <= 40 us,
+p99 <= 100 us, the oracle A0 <= 15 us.
 """
 
 import argparse
