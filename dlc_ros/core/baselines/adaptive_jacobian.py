@@ -39,6 +39,10 @@ diverged there (quick circle, seed 0: 173 mm, command guard at t = 6.7 s);
 after a 0.15 m tool the 150 mm error moved theta_hat so fast that J_hat
 passed a singularity.  A positive scalar factor keeps the law's sign (the
 Lyapunov argument above); ``normalisation`` kappa = 0 is the plain law.
+kappa = 30 (default): with 10 one of 3 seeds still lost the path after the
+tool grasp (quick lemniscate seed 1, circle seed 2: command guard); 30 keeps
+them (0.29 / 0.40 mm) at a cost (quick circle, seed 0: ideal 0.19 mm
+against 0.11 mm at 10, camera 1.12 against 0.51 mm).
 """
 
 import numpy as np
@@ -71,7 +75,7 @@ class AdaptiveJacobianController(StepPipeline):
 
     def __init__(self, config=None, num_joints=3, task_dim=3, dh_table=None,
                  fixed_angles=None, initial_theta=None, adaptation_gain=1000.0,
-                 normalisation=10.0):
+                 normalisation=30.0):
         """Build the regressor and set the initial estimates."""
         super().__init__(config, num_joints, task_dim)
         if task_dim != 3:
