@@ -47,7 +47,7 @@ from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.pretrained import pretrained_weights
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.ros.domain import ros_domain
-from dlc_ros.ros.executors import make_executor
+from dlc_ros.ros.executors import DEFAULT_EXECUTOR, make_executor
 from dlc_ros.trajectory import shapes
 
 
@@ -68,7 +68,7 @@ def available():
 class Settings:
     """What a pipeline run varies (the levers of docs/realtime.md)."""
 
-    executor: str = 'single'          # rclpy executor of every process
+    executor: str = DEFAULT_EXECUTOR  # rclpy executor of every process
     diagnostics_decimation: int = 1   # controller: diagnostic topics every N-th step
     joint_state_last: bool = True     # sim: joint state published after pose / jacobian
     hog: bool = False                 # one busy process per core during the run

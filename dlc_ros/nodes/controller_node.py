@@ -59,7 +59,7 @@ from dlc_ros.ros import conversions as cv
 from dlc_ros.ros import parameters
 from dlc_ros.ros.diagnostics import resolve, StatusBoard, unit_key
 from dlc_ros.ros.executors import add_executor_argument, make_executor
-from dlc_ros.ros.spin import run_node, StopOnSignal
+from dlc_ros.ros.spin import freeze_heap, run_node, StopOnSignal
 from dlc_ros.trajectory.tracker import DesiredTracker, HOLDING
 from dlc_ros.trajectory.validation import validate_trajectory
 
@@ -246,6 +246,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         self.board.count('accepted_trajectories')
         self.get_logger().info(f'trajectory accepted: {len(arr.times)} points, '
                                f'{arr.times[-1]:.3f} s')
+        freeze_heap(collect=False)  # what the trajectory keeps: out of the collector's way
 
     # ------------------------------------------------------------------ step
     def _control_matched(self, t, stamp, q, qdot, dt):

@@ -24,7 +24,7 @@ from dlc_ros.cli import parse
 from dlc_ros.recording.mcap_sink import COMPRESSION
 from dlc_ros.recording.recorder import Recorder
 from dlc_ros.ros.executors import add_executor_argument, make_executor
-from dlc_ros.ros.spin import spin_until_shutdown
+from dlc_ros.ros.spin import freeze_heap, spin_until_shutdown
 
 
 #: s between two waits of the lean executor (recording latency, not loss)
@@ -127,6 +127,7 @@ def main(argv=None):
     code = 0
     try:
         recorder.start()
+        freeze_heap()
         node.get_logger().info(f'recording to {args.output}')
         node.create_timer(0.2, lambda: stop_on_failure(node, recorder, args.output))
         # a pause between waits batches the ~10 messages of each control step into one

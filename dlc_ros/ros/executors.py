@@ -12,7 +12,7 @@ docs/realtime.md has the measurements behind the default.
 """
 
 EXECUTORS = ('single', 'events', 'lean')
-DEFAULT_EXECUTOR = 'single'
+DEFAULT_EXECUTOR = 'lean'
 
 
 def make_executor(kind=DEFAULT_EXECUTOR, context=None, drain=False):

@@ -16,6 +16,7 @@ argument; that surfaces as ``RCLError`` or a pybind ``RuntimeError`` instead of
 :func:`run_node` is the whole life of an executable's node around either.
 """
 
+import gc
 import signal
 import sys
 import threading
@@ -83,6 +84,23 @@ def spin_until_stopped(executor, stop, context=None, period=0.05):
             return
 
 
+def freeze_heap(collect=True):
+    """
+    Move every object alive now out of the garbage collector's reach (gc.freeze).
+
+    Called once a node is built: a full collection of the objects of a
+    process with rclpy, numpy and MuJoCo loaded took 22-48 ms in the
+    controller (11-24 control periods at 500 Hz; ``python -m
+    dlc_ros.bench.node_step``, docs/realtime.md), 0.0 ms once frozen: a
+    collection then only traverses what was created since.  ``collect``
+    first frees the garbage there is (start-up only: it is that slow
+    collection).
+    """
+    if collect:
+        gc.collect()
+    gc.freeze()
+
+
 def run_node(name, make_node, executor, stop=None, refused=()):
     """
     Create a node, spin it until shutdown (or ``stop``), destroy it; return the exit code.
@@ -99,6 +117,7 @@ def run_node(name, make_node, executor, stop=None, refused=()):
     try:
         node = make_node()
         executor.add_node(node)
+        freeze_heap()
         if stop is None:
             spin_until_shutdown(executor)
         else:

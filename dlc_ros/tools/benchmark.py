@@ -47,7 +47,7 @@ import time
 from dlc_ros import robots
 from dlc_ros.bench.conditions import NAMES as CONDITION_NAMES
 from dlc_ros.cli import parse
-from dlc_ros.ros.executors import EXECUTORS
+from dlc_ros.ros.executors import DEFAULT_EXECUTOR, EXECUTORS
 
 TRAJECTORY_KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
 
@@ -102,8 +102,9 @@ def _parser():
                    help='rows of earlier sweeps (their sweep_rows.jsonl) analysed with this '
                         'one (the grid is extended, not rerun)')
     g = p.add_argument_group('pipeline suite (docs/realtime.md)')
-    g.add_argument('--executor', choices=EXECUTORS, default='single',
-                   help='rclpy executor of every pipeline process (default single)')
+    g.add_argument('--executor', choices=EXECUTORS, default=DEFAULT_EXECUTOR,
+                   help='rclpy executor of every pipeline process (default '
+                        f'{DEFAULT_EXECUTOR}, the executables\' default)')
     g.add_argument('--diagnostics-decimation', type=int, default=1, metavar='N',
                    help="controller's diagnostics_decimation (default 1: every step)")
     g.add_argument('--joint-state-first', action='store_true',
@@ -308,18 +309,29 @@ def _suite_pipeline(args, out):
 
     def load(key):
         return ', '.join(f'{v:.2f}' for v in res.get(key) or ())
+    floor = pp.get('median_us')
+
+    def rtf(key):
+        """Return the real-time factor and the wall time of a step in floor round trips."""
+        v = res.get(key)
+        if not v or not floor:
+            return _f(v)
+        return f'{v:.2f} (a step every {2000.0 / v:.0f} us = {2000.0 / v / floor:.2f} floor RTTs)'
+
+    def ratio(v):
+        return f' = {v / floor:.2f} floor RTTs' if v and floor else ''
     lines = [
         f'settings: {settings}',
         f'rclpy ping-pong floor (round trip):         median {_f(pp.get("median_us"), ".0f")}'
         f' us, p99 {_f(pp.get("p99_us"), ".0f")} us (load {load_of(pp)})',
-        f'lockstep real-time factor, no recording:   {_f(res.get("lockstep_rtf"))}'
+        f'lockstep real-time factor, no recording:   {rtf("lockstep_rtf")}'
         f' (load {load("lockstep_rtf_loadavg")})',
-        f'lockstep real-time factor, with recording: {_f(res.get("lockstep_rtf_recording"))}'
+        f'lockstep real-time factor, with recording: {rtf("lockstep_rtf_recording")}'
         f' (load {load("lockstep_rtf_recording_loadavg")})',
         f'realtime mode publish rate:                {_f(res.get("realtime_rate_hz"))} Hz',
         f'joint state -> command latency:            median {_f(lat.get("median_us"), ".0f")}'
-        f' us, p99 {_f(lat.get("p99_us"), ".0f")} us (n = {lat.get("n", 0)}; '
-        f'load {load("realtime_loadavg")})',
+        f' us{ratio(lat.get("median_us"))}, p99 {_f(lat.get("p99_us"), ".0f")} us'
+        f'{ratio(lat.get("p99_us"))} (n = {lat.get("n", 0)}; load {load("realtime_loadavg")})',
         f'states without a command:                  '
         f'{_f(None if unanswered is None else 100.0 * unanswered, ".1f")} %']
     for key, label in (('lockstep_rtf', 'lockstep'), ('lockstep_rtf_recording',
