@@ -118,3 +118,20 @@ def test_step_command_is_the_reference_resolved_rate(task_dim, m):
         np.testing.assert_allclose(res.qdot, P0 @ (xdot_d - cfg.kp_final * (x - x_d)),
                                    rtol=1e-9, atol=1e-12)
         assert res.cond == pytest.approx(s0[0] / s0[-1], rel=1e-6)
+
+
+def test_limit_error_fast_check_is_the_numpy_formula():
+    """update_laws.limit_error decides 'nothing to limit' in floats: same result, same bits."""
+    from dlc_ros.core.update_laws import limit_error
+    rng = np.random.default_rng(5)
+    for shape in [(3,), (2, 3), (1, 3), (4, 7)]:
+        for scale in (1e-4, 1e-2, 1.0):
+            e = rng.normal(scale=scale, size=shape)
+            if rng.random() < 0.3:
+                e.flat[0] = np.nan
+            norms = np.sqrt(np.sum(e * e, axis=-1, keepdims=True))
+            reference = e if not np.any(norms > 0.01) else \
+                e * np.minimum(1.0, 0.01 / np.maximum(norms, 0.01))
+            out = limit_error(e, 0.01)
+            assert np.array_equal(out, reference, equal_nan=True)
+            assert (out is e) == (reference is e)

@@ -52,10 +52,23 @@ def limit_error(e, limit):
     if not limit > 0.0:
         return e
     e = np.asarray(e, dtype=float)
+    if e.ndim in (1, 2) and e.size <= 64 and not _any_row_longer(e.tolist(), limit):
+        return e                      # the common case, decided in floats (same sums, bits)
     norms = np.sqrt(np.sum(e * e, axis=-1, keepdims=True))
     if not np.any(norms > limit):
         return e
     return e * np.minimum(1.0, limit / np.maximum(norms, limit))
+
+
+def _any_row_longer(rows, limit):
+    """Return whether a row of ``rows`` (a list of floats or of lists) has a norm > limit."""
+    for row in (rows if rows and type(rows[0]) is list else [rows]):
+        sq = 0.0
+        for v in row:                 # numpy's order for a short last axis: sequential
+            sq += v * v
+        if math.sqrt(sq) > limit:
+            return True
+    return False
 
 
 def input_layer_rate(W, W_out, z_prev, dz, qdot, e, alpha, beta):
