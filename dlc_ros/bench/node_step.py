@@ -12,7 +12,8 @@ pose and joint state as the serialized bytes its raw subscriptions take
 nothing subscribes to their outputs.  Prints the thread CPU time per step
 of each, the controller's split (core step, publishing, the rest), what a
 full garbage collection costs and the collections seen, without and with
-``freeze_heap``.  What
+``freeze_heap``, and the CPU time of one idle ``spin_once`` of the
+controller node under rclpy's SingleThreadedExecutor and the LeanExecutor.  What
 docs/realtime.md quotes as the nodes' own Python cost per step; the DDS
 writes to matched readers come on top (benchmark pipeline).
 """
@@ -81,14 +82,14 @@ def _controller(steps, freeze):
     timed(node.io, 'publish_step', 'publishing (command, diagnostics, markers)')
     gc.unfreeze()  # (accepting the trajectory froze the heap)
     gc.collect()
-    t0 = time.perf_counter()
-    gc.collect()   # what one full collection costs the running node
-    full = time.perf_counter() - t0
+    t0 = time.thread_time()
+    gc.collect()   # what one full collection costs the running node (CPU)
+    full = time.thread_time() - t0
     if freeze:
         freeze_heap()
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         gc.collect()
-        full = time.perf_counter() - t0
+        full = time.thread_time() - t0
     gcs = _GcWatch()
     t0 = time.thread_time()
     for _ in range(steps):
@@ -107,7 +108,7 @@ def _controller(steps, freeze):
     node.destroy_node()
     rclpy.try_shutdown(context=ctx)
     return (total / steps, {k: v / steps for k, v in parts.items()},
-            f'a full collection {full * 1e3:.1f} ms; {gcs.text(steps)}', status)
+            f'a full collection {full * 1e3:.1f} ms of CPU; {gcs.text(steps)}', status)
 
 
 def _sim(steps):
@@ -128,6 +129,31 @@ def _sim(steps):
     node.destroy_node()
     rclpy.try_shutdown(context=ctx)
     return per
+
+
+def _idle_spin(kinds, spins=2000):
+    """Return {executor kind: CPU s of one spin_once(0) of an idle controller node}."""
+    import rclpy
+    from dlc_ros.nodes.controller_node import ControllerNode
+    from dlc_ros.ros.executors import make_executor
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    node = ControllerNode(context=ctx)
+    out = {}
+    for kind in kinds:
+        ex = make_executor(kind, context=ctx)
+        ex.add_node(node)
+        for _ in range(50):
+            ex.spin_once(timeout_sec=0.0)
+        t0 = time.thread_time()
+        for _ in range(spins):
+            ex.spin_once(timeout_sec=0.0)
+        out[kind] = (time.thread_time() - t0) / spins
+        ex.remove_node(node)
+        ex.shutdown(timeout_sec=1.0)
+    node.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+    return out
 
 
 class _GcWatch:
@@ -169,6 +195,9 @@ def main(argv=None):
               f'step ({split}); {gcs}; status {status[0].value} {status[1]!r}')
     print(f'simulator (lockstep command -> step -> publish): {_sim(args.steps) * 1e6:.0f} us '
           'CPU per step')
+    spins = _idle_spin(('single', 'lean'))
+    print('one idle spin_once of the controller node: '
+          + ', '.join(f'{k} {v * 1e6:.0f} us CPU' for k, v in spins.items()))
     print(f'load average {os.getloadavg()[0]:.2f}')
     return 0
 
