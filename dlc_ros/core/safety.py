@@ -78,7 +78,6 @@ _GAP_MIN = 1e-9           # 1 + r: lambda_1 and lambda_2 of J J^T (nearly) coinc
 _SPLIT_MIN = 1e-8         # (lambda_2 - lambda_3)^2 / (lambda_2 + lambda_3)^2
 _RANK2_MIN = 1e-5         # lambda_2 / lambda_1
 _KAPPA_MAX = 1e6          # condition number of the 3 x 3 matrix inverted
-_THIRD = 2.0 * math.pi / 3.0
 
 
 def damped_pinv_p3(rows, sigma_threshold, lambda_max):
@@ -107,7 +106,8 @@ def damped_pinv_p3(rows, sigma_threshold, lambda_max):
     SVD's.  Handed to the SVD (each bound keeps the round-off near 1e-10 or
     below): 1 + cos(3 phi) < 1e-9 (lambda_1 ~ lambda_2),
     (lambda_2 - lambda_3)^2 < 1e-8 (lambda_2 + lambda_3)^2,
-    lambda_2 < 1e-5 lambda_1 (rank <= 1), a normal-equation matrix with a
+    lambda_2 < 1e-5 lambda_1 (rank <= 1), an undamped square J with
+    sigma_3 < 1e-5 sigma_1, a normal-equation matrix with a
     condition number over 1e6 (it squares the conditioning of J), and for
     m > 3 lambda_1^2 > 1e6 lambda_2 lambda_3 (det(A) is then taken from A).
     The tests check both paths against numpy's SVD.
