@@ -19,6 +19,10 @@
 #   100 rad/s at 3 cm). Inside 4.7 mm the law is the paper's.
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
+# - jacobian_sigma_floor 0.15 m/rad (eqP1, controller.py): below it the tracking layers also
+#   follow the gradient of sigma_min(J_hat). Without it the circle (T = 10 s) collapses at
+#   lap 5 (143 mm, sigma_min 0.26 -> 0); with it 8 laps end at 0.52 mm, the lemniscate
+#   3 laps at 0.077 mm (0.088 without), the Lissajous figure unchanged (docs/gains.md 0.7).
 dlc_controller:
   ros__parameters:
     alpha_module_input: 4096.0
@@ -30,4 +34,5 @@ dlc_controller:
     beta_tracking_input: 0.001
     beta_tracking_output: 0.001
     learning_gain_limit: 0.16
+    jacobian_sigma_floor: 0.15
     region_error_limit: 0.1

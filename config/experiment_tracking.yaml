@@ -18,6 +18,10 @@
 #   187 mm last lap; with the limit 6.4 mm); 0.03 m did not recover (162 mm). Cost with ideal
 #   sensing and no tool: lemniscate 2.75 -> 3.02 mm, circle 5.02 -> 5.10 mm (quick laps;
 #   all measured at the earlier alpha 4, beta 0.1).
+# - jacobian_sigma_floor 0.15 m/rad (eqP1, controller.py): below it the tracking layers also
+#   follow the gradient of sigma_min(J_hat). Without it the circle (T = 10 s) collapses at
+#   lap 5 (143 mm, sigma_min 0.26 -> 0); with it 8 laps end at 0.52 mm, the lemniscate
+#   3 laps at 0.077 mm (0.088 without), the Lissajous figure unchanged (docs/gains.md 0.7).
 dlc_controller:
   ros__parameters:
     learning_error_limit: 0.01
@@ -30,3 +34,4 @@ dlc_controller:
     beta_tracking_input: 0.001
     beta_tracking_output: 0.001
     learning_gain_limit: 0.16
+    jacobian_sigma_floor: 0.15

@@ -33,3 +33,21 @@ def test_large_region_errors_give_a_bounded_command():
     ks_part = np.linalg.pinv(J) @ (-1e-3 * np.sign(dx))
     np.testing.assert_allclose(limited, ks_part - 10.0 * J.T @ E, rtol=1e-6, atol=1e-9)
     assert np.linalg.norm(free) > 50.0 > np.linalg.norm(limited)
+
+
+def test_sigma_floor_step_raises_the_smallest_singular_value():
+    """eqP1: with no error to learn from, only the barrier moves the weights, upwards in sigma."""
+    q = np.array([0.3, -1.2, 1.1])
+    x = np.array([0.1, -0.4, 0.3])
+    sig = {}
+    for floor in (0.0, 10.0):                     # 10 m/rad: always below the floor
+        cfg = ControllerConfig(variant='tracking', jacobian_sigma_floor=floor, ks=0.0,
+                               ksl=0.0, kp_initial=10.0, kp_final=10.0)
+        ctrl = DeepJacobianController(cfg)
+        before = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)[-1]
+        ctrl.reset(x)
+        res = ctrl.step(q, np.zeros(3), x, x, np.zeros(3), 0.002, 1.0)
+        assert res.ok, res.reason
+        sig[floor] = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)[-1] - before
+    assert sig[0.0] == 0.0                        # zero error, zero qdot: nothing learned
+    assert sig[10.0] > 0.0

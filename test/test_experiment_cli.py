@@ -82,8 +82,10 @@ def test_experiment_configs_differ_from_the_paper_only_in_the_learning_settings(
     # docs/gains.md: alpha, beta, the eqB4 loop-gain limit; region also eqR1's limit;
     # tracking also limits the error its update laws see (docs/sensing.md: a tool grasped)
     gains = {'region': (4096.0, 0.001), 'tracking': (4096.0, 0.001)}
-    extra = {'region': {'learning_gain_limit': 0.16, 'region_error_limit': 0.1},
-             'tracking': {'learning_gain_limit': 0.16, 'learning_error_limit': 0.01}}
+    extra = {'region': {'learning_gain_limit': 0.16, 'region_error_limit': 0.1,
+                        'jacobian_sigma_floor': 0.15},
+             'tracking': {'learning_gain_limit': 0.16, 'learning_error_limit': 0.01,
+                          'jacobian_sigma_floor': 0.15}}
     for variant in ('region', 'tracking'):
         paper = read_params(config_file(f'{variant}.yaml'))
         overrides = read_params(config_file(f'experiment_{variant}.yaml'))
@@ -98,6 +100,7 @@ def test_experiment_configs_differ_from_the_paper_only_in_the_learning_settings(
         assert all(ours[k] == (alpha if k.startswith('alpha') else beta) for k in gain_names)
         assert all(ours[k] == v for k, v in extra[variant].items())
         assert paper['learning_gain_limit'] == 0.0 and paper['region_error_limit'] == 0.0
+        assert paper['jacobian_sigma_floor'] == 0.0
 
 
 def test_summary_table_formats_rows():

@@ -116,6 +116,10 @@ PARAMETER_SPECS = (
     _p('observer_sat_width', 'double', 0.001,
        'a_li of eq19 for the estimated errors (<= observer_bound), m', 1e-9, 10.0),
     _p('region_exponent', 'integer', 2, 'N of eq17 and eq11 (integer >= 2)', 2, 10),
+    _p('jacobian_sigma_floor', 'double', 0.0,
+       'sigma_f: while sigma_min(J_hat(q)) < sigma_f the tracking layers also follow the '
+       'gradient of sigma_min (eqP1 in controller.py), a barrier keeping J_hat away from '
+       'rank loss; 0: off (the paper\'s laws), m/rad', 0.0, 10.0),
     _p('region_error_limit', 'double', 0.0,
        'xi_max: each axis of the region error Delta xi (eq17) of the control law and of '
        'eq25/eq261 is clipped to +-xi_max (the gradient of a potential that grows '

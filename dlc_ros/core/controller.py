@@ -192,8 +192,46 @@ class DeepJacobianController(StepPipeline):
         if c.learning_error_limit > 0.0:                  # learning_error_limit
             E_hat, E = limit_error(E_hat, c.learning_error_limit), \
                 limit_error(E, c.learning_error_limit)
-        return step(self.network, s.cache, s.qdot, E_hat, E, c, gain,
-                    c.estimated_error_learning, s.norms)
+        new = step(self.network, s.cache, s.qdot, E_hat, E, c, gain,
+                   c.estimated_error_learning, s.norms)
+        floor = c.jacobian_sigma_floor
+        if floor > 0.0 and s.sv[-1] < floor:                            # eqP1
+            new = self._raise_sigma_min(new, s, gain, floor)
+        return new
+
+    def _raise_sigma_min(self, new, s, gain, floor):
+        r"""
+        Return ``new`` plus a step of the tracking layers that raises sigma_min(J_hat(q)).
+
+        With (u, sigma_min, v) the smallest singular triple of J_hat(q),
+        sigma_min = u^T J_hat(q) v, so its gradient in the tracking-layer
+        weights is the gradient term G of eq25/eq261 evaluated with the error
+        u and the joint velocity v.  Below ``jacobian_sigma_floor`` sigma_f
+        the weights also follow
+
+        .. math::
+
+            dW/ds = \alpha\, G(e = (\sigma_f - \sigma_{min}) u,\ \dot q = v)
+                                                                  \qquad (eqP1)
+
+        (no leakage; the same weight step, eqB2-eqB4, so it is bounded): a
+        barrier that pushes sigma_min back up, zero above sigma_f.  Why: on a
+        planar path (the circle) the update laws excite J_hat only along the
+        joint velocities the path uses, and at high gains they drive its
+        smallest singular value to 0 within a few laps while the true one
+        stays ~0.24 m/rad; the arm then stalls (docs/gains.md section 0.7).
+        """
+        U, S, Vt = np.linalg.svd(s.J)
+        e = (floor - S[-1]) * U[:, -1]
+        no_leak = self.config.replace(beta_tracking_input=0.0, beta_tracking_output=0.0)
+        step = bounded_step if self.config.weight_step == 'bounded' else euler_step
+        pushed = step(self.network, s.cache, Vt[-1], s.E_hat, e, no_leak, gain, False,
+                      s.norms)
+        n = self.network.num_layers
+        out = list(new)
+        for i in (n - 2, n - 1):
+            out[i] = new[i] + (pushed[i] - self.network.W[i])
+        return out
 
     def commit(self, s):
         """Keep the advanced observers."""
