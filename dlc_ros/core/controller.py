@@ -223,7 +223,11 @@ class DeepJacobianController(StepPipeline):
         """
         U, S, Vt = np.linalg.svd(s.J)
         e = (floor - S[-1]) * U[:, -1]
-        no_leak = self.config.replace(beta_tracking_input=0.0, beta_tracking_output=0.0)
+        cached = getattr(self, '_no_leak', None)
+        if cached is None or cached[0] is not self.config:   # replace() validates: once
+            cached = self._no_leak = (self.config, self.config.replace(
+                beta_tracking_input=0.0, beta_tracking_output=0.0))
+        no_leak = cached[1]
         step = bounded_step if self.config.weight_step == 'bounded' else euler_step
         pushed = step(self.network, s.cache, Vt[-1], s.E_hat, e, no_leak, gain, False,
                       s.norms)
