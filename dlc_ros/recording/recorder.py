@@ -64,6 +64,7 @@ class Recorder:
         self._subs = {}  # topic -> subscription
         self._types = {}  # topic -> type name
         self._received = {}
+        self._last_rx = {}  # topic -> DDS receive time (ns, system clock) of the last one
         self._skipped = {}  # topic -> why it is not recorded
         self._timer = None
         self._recording = False
@@ -136,6 +137,11 @@ class Recorder:
         with self._lock:
             return dict(self._received)
 
+    def last_received_ns(self):
+        """Return {topic: DDS receive time (ns, system clock) of the last message taken}."""
+        with self._lock:
+            return dict(self._last_rx)
+
     def _wants(self, topic):
         if topic in self._subs or topic in self._skipped:
             return False
@@ -191,10 +197,8 @@ class Recorder:
         clock = self._node.get_clock()
 
         def callback(data, info):
-            if clock.ros_time_is_active:
-                log_time = clock.now().nanoseconds
-            else:
-                log_time = info.get('received_timestamp') or time.time_ns()
+            rx = info.get('received_timestamp') or time.time_ns()
+            log_time = clock.now().nanoseconds if clock.ros_time_is_active else rx
             publish_time = msgdefs.cdr_header_stamp_ns(data) if header_first else None
             if not publish_time:
                 publish_time = info.get('source_timestamp') or log_time
@@ -202,6 +206,7 @@ class Recorder:
                 if not self._recording:
                     return
                 self._received[topic] += 1
+                self._last_rx[topic] = rx
                 self._sink.put(channel, log_time, publish_time, data)
 
         return callback

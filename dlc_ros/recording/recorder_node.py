@@ -8,7 +8,11 @@ Record topics to MCAP (executable ``recorder``).
 
 Without ``--topics`` every topic discovered is recorded, also ones that
 appear later.  SIGINT/SIGTERM finish the file (summary, statistics) and print
-the per-topic counts (received == written).  A write error (a full disk)
+the per-topic counts (received == written), after taking what the
+subscriptions still hold: until nothing arrived for ``--drain-quiet`` s (at
+most ``--drain-limit`` s).  A recorder lagging on a loaded machine has messages
+acknowledged (queued in its readers) but not yet taken; stopping at once
+lost them (issue 17).  A write error (a full disk)
 ends the recording: one ERROR, the file stays readable up to the last flush,
 exit code 1.  ``--metadata`` pairs go into a
 metadata record named ``dlc_ros``.
@@ -16,15 +20,17 @@ metadata record named ``dlc_ros``.
 
 import argparse
 import sys
+import time
 
 import rclpy
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from dlc_ros.cli import parse
 from dlc_ros.recording.mcap_sink import COMPRESSION
 from dlc_ros.recording.recorder import Recorder
 from dlc_ros.ros.executors import add_executor_argument, make_executor
-from dlc_ros.ros.spin import freeze_heap, spin_until_shutdown
+from dlc_ros.ros.spin import freeze_heap, spin_until_stopped, StopOnSignal
 
 
 #: s between two waits of the lean executor (recording latency, not loss)
@@ -46,6 +52,11 @@ def build_parser():
                         help='uncompressed chunk size in bytes (default 1 MiB)')
     parser.add_argument('--flush-period', type=float, default=1.0,
                         help='seconds between flushes; a killed recorder loses at most this')
+    parser.add_argument('--drain-quiet', type=float, default=0.5,
+                        help='at the stop, take the queued messages of a topic until none '
+                        'came on it for this long, s (default 0.5)')
+    parser.add_argument('--drain-limit', type=float, default=10.0,
+                        help='at most this long, s (default 10)')
     add_executor_argument(parser)
     parser.add_argument('--include-hidden', action='store_true',
                         help='also record hidden topics (a name part starting with _)')
@@ -97,6 +108,34 @@ def check_result(output, counts, skipped, stream=None):
     return 0
 
 
+def drain(executor, recorder, quiet, limit):
+    """
+    Take the messages the subscriptions held at the stop; return how many.
+
+    A topic is done once a message received (by DDS) after the stop was
+    taken, or when nothing came on it for ``quiet`` s; all at most ``limit``
+    s.  So a lagging recorder writes its backlog, and one recording live
+    publishers still stops at once.
+    """
+    t_stop = time.time_ns()
+    counts = recorder.received()
+    start = sum(counts.values())
+    t0 = time.monotonic()
+    changed = {topic: t0 for topic in counts}
+    while time.monotonic() - t0 < limit:
+        now = time.monotonic()
+        rx = recorder.last_received_ns()
+        if all(rx.get(t, 0) >= t_stop or now - changed[t] >= quiet for t in changed):
+            break
+        executor.spin_once(timeout_sec=min(0.05, quiet))
+        new = recorder.received()
+        for topic, n in new.items():
+            if n != counts.get(topic):
+                changed[topic] = time.monotonic()
+        counts = new
+    return sum(counts.values()) - start
+
+
 def stop_on_failure(node, recorder, output):
     """Timer: after a write error (a full disk) log one ERROR and end the node."""
     if recorder.failure is None or not node.context.ok():
@@ -115,7 +154,9 @@ def main(argv=None):
     except ValueError as exc:
         print(f'recorder: {exc}', file=sys.stderr)
         return 2
-    rclpy.init(args=['recorder', *ros_args])
+    # own signal handling: the context must stay valid to drain the subscriptions
+    rclpy.init(args=['recorder', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopOnSignal()
     node = Node('recorder')
     recorder = Recorder(node, args.output, topics=args.topics,
                         metadata={'dlc_ros': metadata} if metadata else None,
@@ -132,7 +173,13 @@ def main(argv=None):
         node.create_timer(0.2, lambda: stop_on_failure(node, recorder, args.output))
         # a pause between waits batches the ~10 messages of each control step into one
         # wake-up (the DDS history of every topic holds ~1000 messages meanwhile)
-        spin_until_shutdown(executor, pause=BATCH_PAUSE if args.executor == 'lean' else 0.0)
+        spin_until_stopped(executor, stop,
+                           pause=BATCH_PAUSE if args.executor == 'lean' else 0.0)
+        if rclpy.ok() and recorder.failure is None:
+            drained = drain(executor, recorder, args.drain_quiet, args.drain_limit)
+            if drained:
+                print(f'recorder: took {drained} queued messages after the stop',
+                      file=sys.stderr)
     except (OSError, ValueError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
         code = 1

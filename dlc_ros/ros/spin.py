@@ -70,12 +70,18 @@ class StopOnSignal:
         return self.event.is_set()
 
 
-def spin_until_stopped(executor, stop, context=None, period=0.05):
-    """Run callbacks until ``stop`` (a StopOnSignal) is requested or the context ends."""
+def spin_until_stopped(executor, stop, context=None, period=0.05, pause=0.0):
+    """
+    Run callbacks until ``stop`` (a StopOnSignal) is requested or the context ends.
+
+    ``pause`` > 0 s: sleep that long after each spin (as :func:`spin_until_shutdown`).
+    """
     ctx = context or rclpy.get_default_context()
     while not stop.requested and ctx.ok():
         try:
             executor.spin_once(timeout_sec=period)
+            if pause > 0.0:
+                time.sleep(pause)
         except (KeyboardInterrupt, ExternalShutdownException):
             return
         except Exception:
