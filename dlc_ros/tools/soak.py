@@ -23,9 +23,12 @@ Figures it checks (printed PASS/FAIL; exit 1 on a FAIL):
 
 * RSS growth of each node from the end of the warm-up (``--warmup`` s) to the
   end is at most ``--rss-bound`` MiB;
-* tracking error does not drift upwards: the mean RMS |dx| of the last
-  quarter of the laps is at most ``--drift-ratio`` x that of the second
-  quarter (the first quarter is still learning).
+* tracking error does not drift upwards: the median lap RMS |dx| of the
+  last quarter of the laps is at most ``--drift-ratio`` x that of the second
+  quarter (the first quarter is still learning; medians, so that one lap
+  spoiled by a stall of the machine does not decide).  Printed with it: the
+  quarter means, the worst lap, and the correlation of the lap RMS with the
+  periods the simulator skipped in each lap (the machine's share).
 """
 
 import argparse
@@ -133,7 +136,7 @@ class Sampler(threading.Thread):
             self.samples.append(row)
 
 
-def missed_cycles(mcap):
+def missed_cycles(mcap, lap_start=None, lap_period=None, laps=0):
     """
     Return the missed-cycle figures of a realtime recording.
 
@@ -143,7 +146,9 @@ def missed_cycles(mcap):
     (sum of /joint_states stamp gaps beyond one period), ``gaps``: how many
     such gaps; ``overruns``: the simulator's schedule re-basings (last
     /diagnostics); ``unanswered``: joint states minus commands of the
-    controller (each state is answered by one command).
+    controller (each state is answered by one command); ``per_lap_skipped``:
+    skipped periods in each lap window (lap_start + k lap_period), to tell
+    a lap disturbed by the machine from the learning.
     """
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.serialization import deserialize_message
@@ -170,13 +175,45 @@ def missed_cycles(mcap):
     period = float(np.median(diffs)) if len(diffs) else 1.0
     steps = np.round(diffs / period).astype(int)
     late = [int(s) - 1 for s in steps if s > 1]
-    return {'period': period, 'joint_states': len(stamps), 'commands': commands,
+    per_lap = []
+    if lap_start is not None and laps:
+        lap_of = np.floor((np.asarray(stamps[1:]) - lap_start) / lap_period).astype(int)
+        per_lap = [int(np.sum(np.maximum(steps[lap_of == k] - 1, 0))) for k in range(laps)]
+    return {'period': period, 'per_lap_skipped': per_lap, 'joint_states': len(stamps),
+            'commands': commands,
             'skipped_periods': int(sum(late)), 'gaps': len(late),
             'max_gap_periods': int(max(late) + 1) if late else 1,
             'overruns': overruns, 'unanswered': len(stamps) - commands,
             'controller_counters': {k: v for k, v in ctrl.items()
                                     if k in ('steps', 'watchdog_zeros', 'rejected_dt',
                                              'failed_steps', 'reanswered_states')}}
+
+
+def per_lap_jacobian(mcap, lap_start, lap_period, laps):
+    """
+    Return the largest cond(J_hat) of each lap (the learning state's ``cond``), or [].
+
+    The lap RMS can improve until the learned Jacobian goes singular: in
+    90 in-process laps (docs/network.md) sigma_min(J_hat) fell 10 % per lap
+    from lap 6 while the RMS still fell, and lap 37 collapsed.  The
+    condition number shows that drift laps before the error does.
+    """
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from dlc_ros.recording.reader import iter_messages
+    worst = [0.0] * laps
+    index = None
+    for raw in iter_messages(mcap, topics=(contract.LEARNING_STATE_STAMPED,)):
+        msg = deserialize_message(raw.data, JointState)
+        if index is None:
+            if 'cond' not in msg.name:
+                return []
+            index = list(msg.name).index('cond')
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        k = int(math.floor((t - lap_start) / lap_period))
+        if 0 <= k < laps:
+            worst[k] = max(worst[k], float(msg.position[index]))
+    return worst if index is not None else []
 
 
 def growth(samples, node, warmup):
@@ -188,14 +225,29 @@ def growth(samples, node, warmup):
     return after[0], max(after), after[-1]
 
 
-def lap_drift(laps):
-    """Return (mean RMS of the second quarter of laps, of the last quarter), m."""
-    rms = [lap['tracking']['rms_norm'] for lap in laps]
+def lap_drift(rms):
+    """
+    Return {median, mean} of the lap RMS (m) over the second and the last quarter of laps.
+
+    The medians carry the check: one lap spoiled by a stall of the machine
+    (a lap at 32 mm among 2 mm ones in a loaded run) moves the mean of a
+    quarter, not its median; a learning that drifts moves both.
+    """
+    rms = np.asarray(rms, dtype=float)
     n = len(rms)
-    if n < 4:
-        return rms[0], rms[-1]
-    q = n // 4
-    return float(np.mean(rms[q:2 * q])), float(np.mean(rms[n - q:]))
+    q = max(1, n // 4)
+    second, last = (rms[:1], rms[-1:]) if n < 4 else (rms[q:2 * q], rms[n - q:])
+    return {'second_median': float(np.median(second)), 'last_median': float(np.median(last)),
+            'second_mean': float(np.mean(second)), 'last_mean': float(np.mean(last))}
+
+
+def load_correlation(result):
+    """Return the correlation of the per-lap RMS with the per-lap skipped periods, or None."""
+    skipped = result['missed'].get('per_lap_skipped') or []
+    rms = result['laps'][:len(skipped)]
+    if len(rms) < 3 or np.std(skipped[:len(rms)]) == 0 or np.std(rms) == 0:
+        return None
+    return float(np.corrcoef(rms, skipped[:len(rms)])[0, 1])
 
 
 def plot(result, path):
@@ -226,6 +278,12 @@ def plot(result, path):
                   ms=3, label='max')
     ax[1, 1].set(xlabel='lap', ylabel='|dx|, mm', title='tracking error per lap',
                  yscale='log')
+    if result.get('laps_max_cond'):
+        twin = ax[1, 1].twinx()
+        twin.plot(range(1, len(result['laps_max_cond']) + 1), result['laps_max_cond'], 'r-',
+                  lw=1, label='max cond(J_hat)')
+        twin.set(ylabel='max cond(J_hat) per lap', yscale='log')
+        twin.legend(loc='upper right')
     for a in ax.flat:
         a.grid(alpha=0.3)
     ax[0, 0].legend()
@@ -316,7 +374,10 @@ def main(argv=None):
               'load_mean': float(np.mean([s['load'] for s in sampler.samples] or [0.0])),
               'laps': [lap['tracking']['rms_norm'] for lap in report['laps']],
               'laps_max': [lap['tracking']['max_norm'] for lap in report['laps']],
-              'missed': missed_cycles(mcap), 'checks': {}}
+              'laps_max_cond': per_lap_jacobian(mcap, spec['lap_start'], LAP_PERIOD,
+                                                len(report['laps'])),
+              'missed': missed_cycles(mcap, spec['lap_start'], LAP_PERIOD,
+                                      len(report['laps'])), 'checks': {}}
     ok = True
     for node in ('sim', 'controller', 'recorder'):
         g = growth(sampler.samples, node, args.warmup)
@@ -330,11 +391,14 @@ def main(argv=None):
             start_mib=g[0], max_mib=g[1], end_mib=g[2], growth_mib=g[1] - g[0],
             bound_mib=args.rss_bound, cpu_pct_mean=float(np.mean(cpu)) if cpu else None,
             passed=passed)
-    second, last = lap_drift(report['laps'])
-    drift_ok = last <= args.drift_ratio * second
+    d = lap_drift(result['laps'])
+    ratio = d['last_median'] / d['second_median']
+    drift_ok = ratio <= args.drift_ratio
     ok &= drift_ok
-    result['checks']['lap_drift'] = dict(second_quarter_rms=second, last_quarter_rms=last,
-                                         ratio=last / second, bound=args.drift_ratio,
+    result['checks']['lap_drift'] = dict(d, ratio=ratio, bound=args.drift_ratio,
+                                         worst_lap=int(np.argmax(result['laps'])) + 1,
+                                         worst_lap_rms=float(np.max(result['laps'])),
+                                         load_correlation=load_correlation(result),
                                          passed=drift_ok)
     sizes = [(s['t'], s['mcap_bytes']) for s in sampler.samples if s['mcap_bytes']]
     if len(sizes) > 1:
@@ -360,9 +424,21 @@ def summary_lines(result):
                          f'CPU {c["cpu_pct_mean"] or 0:.1f} % '
                          f'{"PASS" if c["passed"] else "FAIL"}')
     d = result['checks']['lap_drift']
-    lines.append(f'  laps: RMS |dx| 2nd quarter {d["second_quarter_rms"] * 1e3:.3f} mm, last '
-                 f'quarter {d["last_quarter_rms"] * 1e3:.3f} mm (ratio {d["ratio"]:.2f}, '
-                 f'bound {d["bound"]:g}) {"PASS" if d["passed"] else "FAIL"}')
+    corr = d['load_correlation']
+    lines.append(f'  laps: median RMS |dx| 2nd quarter {d["second_median"] * 1e3:.3f} mm, last '
+                 f'quarter {d["last_median"] * 1e3:.3f} mm (ratio {d["ratio"]:.2f}, bound '
+                 f'{d["bound"]:g}; means {d["second_mean"] * 1e3:.3f} and '
+                 f'{d["last_mean"] * 1e3:.3f} mm) {"PASS" if d["passed"] else "FAIL"}')
+    lines.append(f'  worst lap {d["worst_lap"]}: {d["worst_lap_rms"] * 1e3:.3f} mm; '
+                 'correlation of lap RMS with skipped periods per lap '
+                 f'{"n/a" if corr is None else f"{corr:.2f}"}')
+    cond = result.get('laps_max_cond') or []
+    if cond:
+        q = max(1, len(cond) // 4)
+        lines.append(f'  largest cond(J_hat) per lap: first {cond[0]:.4g}, 2nd quarter median '
+                     f'{float(np.median(cond[q:2 * q] or cond)):.4g}, last quarter median '
+                     f'{float(np.median(cond[-q:])):.4g}, max {max(cond):.4g} (lap '
+                     f'{int(np.argmax(cond)) + 1})')
     lines.append(f'  MCAP {result["mcap_final_mib"]:.1f} MiB, '
                  f'{result.get("mcap_mib_per_minute", float("nan")):.2f} MiB/min')
     lines.append(f'  missed cycles: {json.dumps(result["missed"])}')
