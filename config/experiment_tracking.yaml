@@ -2,14 +2,17 @@
 # config/tracking.yaml (the paper's Section 4 settings), passed as a second --params-file:
 #   controller --ros-args --params-file config/tracking.yaml --params-file config/experiment_tracking.yaml
 # What differs from the paper, and why (docs/gains.md has the evidence and the commands):
-# - alpha_* = 4096, beta_* = 0.001 with learning_gain_limit kappa = 0.16 (eqB4 of
-#   update_laws.bounded_step: each layer's alpha is divided by 1 + g alpha r / kappa, so the
-#   learning loop's gain per control step stays below kappa whatever the speed and the
-#   sensor's rate). Chosen by `benchmark sweep` over lemniscate, circle, lissajous x seeds
-#   0-2 x {ideal, camera} sensing (same gains in every condition): no run failed; in-process
-#   2-lap last-lap RMS ideal 0.10 / 0.29 / 0.048 mm, camera 0.71 / 2.3 / 0.39 mm (means).
+# - alpha_* = 4, beta_* = 0.1 (chosen 17 Dec by the admissibility rule of docs/gains.md: no
+#   diverged or lost run in the quick condition grid, every condition x lemniscate/circle x 3
+#   seeds, then the most accurate). alpha 4096 / beta 0.001 is 10-20x more accurate with exact
+#   sensing (ROS experiment tracking 0.09 mm vs 1.6 mm) but lost the fast circle under the
+#   camera condition (2 of 3 seeds) and after a 0.15 m tool grasp (3 of 3): it is shipped as
+#   config/experiment_high_gain.yaml for exact sensing and a fixed tool (experiment --config).
+# - learning_gain_limit kappa = 0.16 (eqB4 of update_laws.bounded_step: each layer's alpha is
+#   divided by 1 + g alpha r / kappa, so the learning loop's gain per control step stays below
+#   kappa whatever the speed and the sensor's rate): a safety net at these gains, needed above.
 #   Without kappa, alpha >= 64 diverges under camera sensing and alpha 1024 on the lemniscate
-#   approach; kappa 0.32 fails under camera, kappa 0.08 is 2x worse on the circle.
+#   approach.
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
 # - learning_error_limit 0.01 m (not in the paper; the update laws see the error limited to
@@ -19,19 +22,20 @@
 #   sensing and no tool: lemniscate 2.75 -> 3.02 mm, circle 5.02 -> 5.10 mm (quick laps;
 #   all measured at the earlier alpha 4, beta 0.1).
 # - jacobian_sigma_floor 0.15 m/rad (eqP1, controller.py): below it the tracking layers also
-#   follow the gradient of sigma_min(J_hat). Without it the circle (T = 10 s) collapses at
+#   follow the gradient of sigma_min(J_hat). At alpha 4 without it sigma_min(J_hat) fell ~10 %
+#   per lemniscate lap until J_hat went singular at lap 37 (in-process). At alpha 4096: without it the circle (T = 10 s) collapses at
 #   lap 5 (143 mm, sigma_min 0.26 -> 0); with it 8 laps end at 0.52 mm, the lemniscate
 #   3 laps at 0.077 mm (0.088 without), the Lissajous figure unchanged (docs/gains.md 0.7).
 dlc_controller:
   ros__parameters:
     learning_error_limit: 0.01
-    alpha_module_input: 4096.0
-    alpha_module_output: 4096.0
-    alpha_tracking_input: 4096.0
-    alpha_tracking_output: 4096.0
-    beta_module_input: 0.001
-    beta_module_output: 0.001
-    beta_tracking_input: 0.001
-    beta_tracking_output: 0.001
+    alpha_module_input: 4.0
+    alpha_module_output: 4.0
+    alpha_tracking_input: 4.0
+    alpha_tracking_output: 4.0
+    beta_module_input: 0.1
+    beta_module_output: 0.1
+    beta_tracking_input: 0.1
+    beta_tracking_output: 0.1
     learning_gain_limit: 0.16
     jacobian_sigma_floor: 0.15

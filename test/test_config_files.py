@@ -61,3 +61,10 @@ def test_the_check_can_fail():
     assert 'out of range' in spec.problem(-1.0)
     with pytest.raises(ConfigError):
         cp.config_from_values(dict({s.name: s.default for s in cp.ALL_SPECS}, sat_width=1.0))
+
+
+def test_the_high_gain_profile_changes_only_the_learning_gains():
+    from dlc_ros.resources import read_params
+    high = read_params(CONFIG / 'experiment_high_gain.yaml')
+    assert {k.split('_')[0] for k in high} == {'alpha', 'beta'} and len(high) == 8
+    assert all(v == (4096.0 if k.startswith('alpha') else 0.001) for k, v in high.items())

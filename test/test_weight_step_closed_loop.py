@@ -89,19 +89,22 @@ def test_euler_step_at_the_paper_region_gains_ends_with_non_finite_weights():
     assert 'non-finite' in r['reason'] or 'weight_norm_limit' in r['reason']
 
 
-def test_experiment_gains_hold_under_camera_sensing_only_with_the_gain_limit():
+def test_high_gains_hold_under_camera_sensing_only_with_the_gain_limit():
     """
-    eqB4 closed loop: the experiment's tracking gains under 60 Hz poses 30 ms late.
+    eqB4 closed loop: the high-gain profile under 60 Hz poses 30 ms late.
 
     In-process (bench.tracking.run_one, ``camera`` condition, seed 0, 1 lap
-    of the lemniscate): with learning_gain_limit (config/experiment_tracking.yaml)
-    the lap stays within a few mm; with it off (the paper's alpha), the same
-    alpha diverges (docs/gains.md section 0).
+    of the lemniscate), alpha 4096 of config/experiment_high_gain.yaml: with
+    learning_gain_limit (config/experiment_tracking.yaml) the lap stays within
+    a few mm; with it off (the paper's alpha), the same alpha diverges
+    (docs/gains.md section 0).
     """
+    high = read_params(config_file('experiment_high_gain.yaml'))
     limited = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
-                               log=lambda *_: None)
+                               log=lambda *_: None, deep_overrides=high)
     free = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
-                            log=lambda *_: None, deep_overrides={'learning_gain_limit': 0.0})
+                            log=lambda *_: None,
+                            deep_overrides={**high, 'learning_gain_limit': 0.0})
     print(f'camera lemniscate lap 1: limited {limited["lap_rms_mm"]} mm, '
           f'free {free["lap_rms_mm"]} mm diverged {free["diverged"]}')
     assert not limited['diverged'] and not limited['error_steps']
