@@ -59,6 +59,7 @@ dlc_controller:
     pose_max_age: 0.05
     sync_pose: true
     pose_matching: false          # true for a slow, late pose (camera): docs/sensing.md
+    pose_noise_std: 0.0           # the pose sensor's noise (m), for A4: docs/sensing.md
     dt_min: 0.000001
     dt_max: 0.1
     repeat_answer_gap: 0.05

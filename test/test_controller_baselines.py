@@ -108,3 +108,18 @@ def test_invalid_controller_type_is_refused_at_start(ros):
     with pytest.raises(ValueError, match="controller_type='pid' is not one of"):
         ControllerNode(context=ros.context,
                        parameter_overrides=[Parameter('controller_type', value='pid')])
+
+
+@pytest.mark.parametrize('kind', ['broyden', 'rls'])
+def test_pose_noise_std_reaches_the_secant_estimators(ros, kind):
+    """The node's pose_noise_std (the sensor's datasheet) is A4's measurement_noise."""
+    from dlc_ros.core.baselines.secant_estimation import INCREMENT_SNR
+    node = make_controller(ros, controller_type=kind, pose_noise_std=0.0002)
+    assert node.core.min_displacement == pytest.approx(INCREMENT_SNR * 0.0002)
+    exact = make_controller(ros, controller_type=kind)
+    assert exact.core.min_displacement == 0.0
+
+
+def test_pose_noise_std_out_of_range_is_refused(ros):
+    with pytest.raises(Exception, match='pose_noise_std'):
+        make_controller(ros, pose_noise_std=0.5)

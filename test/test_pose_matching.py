@@ -108,7 +108,8 @@ def test_experiment_condition_args():
     meta, ctrl, sim, events = condition_args('camera+tool', lap_start=17.0, lap_period=20.0)
     assert sim == ['-p', 'pose_noise_std:=0.0002', '-p', 'pose_rate:=60.0',
                    '-p', 'pose_latency:=0.03']
-    assert ctrl == ['-p', 'pose_matching:=true', '-p', 'pose_max_age:=0.1']
+    assert ctrl == ['-p', 'pose_matching:=true', '-p', 'pose_max_age:=0.1',
+                    '-p', 'pose_noise_std:=0.0002']
     assert meta['condition'] == 'camera+tool' and '60 Hz' in meta['condition_description']
     assert events == [(37.0, {'tool_offset': [0.0, 0.0, 0.15]})]
     assert condition_args('ideal', 17.0, 20.0)[1:] == ([], [], [])

@@ -78,8 +78,6 @@ def _fit_single_layer(ctrl, seed, arm):
 _KWARGS = {'A2_adaptive_jacobian':
            lambda seed, arm: {'initial_theta': wrong_lengths(arm.dh, seed=seed)}}
 _PRIOR = {'A3_single_layer': _fit_single_layer}
-#: Baselines told the pose sensor's noise (``measurement_noise``, secant_estimation).
-_NOISE_AWARE = ('A4_broyden', 'A4_rls')
 
 
 def build(name, true_jacobian, start_q=None, log=print, deep_overrides=None, seed=0,
@@ -99,7 +97,8 @@ def build(name, true_jacobian, start_q=None, log=print, deep_overrides=None, see
     default prior; prior: pre-training settings of the weights-file
     controllers changed from bench.pretrained.DEFAULTS (e.g. a poor prior:
     fewer samples and epochs, bench.sweep.PRIORS); pose_noise_std (m): the
-    pose sensor's noise, told to the A4 estimators (``measurement_noise``).
+    pose sensor's noise, told to the controllers that need it
+    (registry.POSE_NOISE: the A4 estimators).
     """
     arm = robots.get(robot)
     idx = arm.controlled_indices()
@@ -115,7 +114,7 @@ def build(name, true_jacobian, start_q=None, log=print, deep_overrides=None, see
         return ctrl
     info = registry.info(_labels()[name])
     kwargs = _KWARGS.get(name, lambda s, a: {})(seed, arm)
-    if name in _NOISE_AWARE:
+    if registry.POSE_NOISE in info.needs:
         kwargs['measurement_noise'] = float(pose_noise_std)
     if registry.TRUE_JACOBIAN in info.needs:
         kwargs['jacobian_fn'] = lambda q: true_jacobian()

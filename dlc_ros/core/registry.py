@@ -13,7 +13,9 @@ sizes:
   joints being the arm's leading ones;
 - :data:`INITIAL_JACOBIAN`: ``initial_jacobian`` (p, m); a host without a
   better one passes zeros and calls ``start_from_jacobian`` before the first
-  step.
+  step;
+- :data:`POSE_NOISE`: ``measurement_noise`` (m), the pose sensor's noise
+  standard deviation per axis as the user states it (0: exact sensing).
 
 What a controller **can** do (weights files, learning, re-initialisation)
 is its ``capabilities`` (dlc_ros.core.pipeline), asked of the instance.
@@ -31,7 +33,8 @@ import pkgutil
 TRUE_JACOBIAN = 'true_jacobian'
 KINEMATIC_STRUCTURE = 'kinematic_structure'
 INITIAL_JACOBIAN = 'initial_jacobian'
-NEEDS = (TRUE_JACOBIAN, KINEMATIC_STRUCTURE, INITIAL_JACOBIAN)
+POSE_NOISE = 'pose_noise'
+NEEDS = (TRUE_JACOBIAN, KINEMATIC_STRUCTURE, INITIAL_JACOBIAN, POSE_NOISE)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -63,13 +63,16 @@ class SimJacobian:
         return self.J
 
 
-def build_controller(kind, config, joints, controlled, weights_file='', robot='ur5e'):
+def build_controller(kind, config, joints, controlled, weights_file='', robot='ur5e',
+                     pose_noise_std=0.0):
     """
     Return (core, sim_jacobian or None, seed network or None) for ``kind``.
 
     ``joints``: every joint of the command (and /sim/jacobian) in order;
     ``controlled``: the m joints driven (names in ``joints``); ``robot``:
-    the description giving the kinematic structure.  The seed network (need
+    the description giving the kinematic structure; ``pose_noise_std`` (m):
+    the pose sensor's noise, for the controllers that need it (POSE_NOISE).
+    The seed network (need
     initial_jacobian) gives the initial estimate at the first joint state
     (:func:`seed_estimate`).  Raises ValueError when the controller cannot
     run with these settings.
@@ -86,6 +89,8 @@ def build_controller(kind, config, joints, controlled, weights_file='', robot='u
             raise ValueError(f'{kind} needs the leading {robot} joints as controlled_joints '
                              f'(its structure holds the others fixed), got {list(controlled)}')
         supplies.update(dh_table=arm.dh, fixed_angles=arm.home[m:])
+    if registry.POSE_NOISE in info.needs:
+        supplies['measurement_noise'] = float(pose_noise_std)
     if registry.INITIAL_JACOBIAN in info.needs:
         seed = DeepJacobianController(config, m, TASK_DIM, weights_file=weights_file or None)
         supplies['initial_jacobian'] = np.zeros((3, m))

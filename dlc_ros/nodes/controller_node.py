@@ -87,7 +87,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         self.kind = self.p['controller_type']
         self.core, self.sim_jacobian, self._seed = choice.build_controller(
             self.kind, self.config, self.joints, self.controlled, self.p['weights_file'],
-            self.p['robot'])
+            self.p['robot'], self.p['pose_noise_std'])
         # a controller without the learning capability (frozen network) never learns
         self._can_learn = LEARNING in self.core.capabilities
         self._lock = threading.RLock()

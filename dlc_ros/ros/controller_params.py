@@ -57,6 +57,11 @@ NODE_SPECS = (
       'once per new pose on the joint state of its stamp, hold the command in between '
       '(dlc_ros.core.pose_matching, docs/sensing.md); sync_pose is then not used',
       read_only=True),
+    P('pose_noise_std', 'double', 0.0,
+      "the pose sensor's noise, standard deviation per axis, as stated by its datasheet; "
+      'controllers that use it (A4 broyden and rls: an increment is learned only once '
+      'it is 10x this) read it at start-up; 0 = exact sensing, m', 0.0, 0.01,
+      read_only=True),
     P('dt_min', 'double', 1e-6,
       'smallest stamp difference stepped; backwards or below it -> zero command, WARN '
       '(a repeated stamp: see repeat_answer_gap), s', 1e-9, 1.0),

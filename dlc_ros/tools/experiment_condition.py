@@ -3,7 +3,7 @@ The sensing condition of an experiment run (``experiment --condition``).
 
 Turns a condition of :mod:`dlc_ros.bench.conditions` into what the ROS
 processes need: sim parameters (the sensor model), controller parameters
-(``pose_matching``, ``pose_max_age``), the recording's metadata (the report
+(``pose_matching``, ``pose_max_age``, ``pose_noise_std``), the recording's metadata (the report
 prints the condition in its figures) and timed simulator parameter updates
 (the tool grasped at the start of lap 2 is a run-time ``tool_offset`` change
 of the ``sim`` node, sent by the experiment when /clock reaches that time).
@@ -32,6 +32,9 @@ def condition_args(name, lap_start, lap_period):
     if cond.pose_matching:
         ctrl_args = ['-p', 'pose_matching:=true',
                      '-p', f'pose_max_age:={_value(cond.pose_max_age)}']
+    noise = cond.sensor.get('pose_noise_std', 0.0)
+    if noise:  # what a user would read off the sensor's datasheet (A4 uses it)
+        ctrl_args += ['-p', f'pose_noise_std:={_value(float(noise))}']
     events = []
     if cond.tool is not None:
         t_grasp = lap_start + (conditions.TOOL_LAP - 1) * lap_period

@@ -191,7 +191,7 @@ class SecantJacobianController(StepPipeline):
 
 @registry.register('broyden', "Broyden secant estimate (initial Jacobian: the deep network "
                    'of weights_file at the first joint state)', label='A4_broyden',
-                   needs=(registry.INITIAL_JACOBIAN,), order=50)
+                   needs=(registry.INITIAL_JACOBIAN, registry.POSE_NOISE), order=50)
 def broyden(config=None, num_joints=3, task_dim=3, initial_jacobian=None, **kwargs):
     """Return a Broyden SecantJacobianController (``initial_jacobian`` (p, m) required)."""
     return SecantJacobianController(initial_jacobian, config, num_joints, task_dim,
@@ -199,7 +199,8 @@ def broyden(config=None, num_joints=3, task_dim=3, initial_jacobian=None, **kwar
 
 
 @registry.register('rls', 'recursive least-squares estimate (initial Jacobian as broyden)',
-                   label='A4_rls', needs=(registry.INITIAL_JACOBIAN,), order=60)
+                   label='A4_rls', needs=(registry.INITIAL_JACOBIAN, registry.POSE_NOISE),
+                   order=60)
 def rls(config=None, num_joints=3, task_dim=3, initial_jacobian=None, **kwargs):
     """Return an RLS SecantJacobianController (``initial_jacobian`` (p, m) required)."""
     return SecantJacobianController(initial_jacobian, config, num_joints, task_dim,
