@@ -55,6 +55,9 @@ def test_session_spec_carries_the_lap_timing(tmp_path):
     assert files[:2] == experiment_config.params_files('region')
     assert files[1].endswith('config/experiment_region.yaml')
     assert spec['end'] == pytest.approx(experiment.START + plan.duration + experiment.TAIL)
+    assert not spec['wait_for_plan']  # lockstep: the simulator waits for its subscribers
+    args.mode = 'realtime'  # the simulator's clock runs from its start: plan first
+    assert experiment.session_spec(args, 'region', '/w.npz', plan, 2)['wait_for_plan']
 
 
 def test_bad_weights_file_is_refused_before_anything_starts(tmp_path, capsys):

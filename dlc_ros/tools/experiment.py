@@ -164,6 +164,9 @@ def session_spec(args, variant, weights, plan, num_modules):
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
                        '--metadata', *[f'{k}={v}' for k, v in meta.items()]],
         timeout=30.0, startup_timeout=60.0,
+        # realtime: the simulator's clock runs from its start, so it may start only once the
+        # controller holds the plan (a long plan takes seconds to convert; lockstep waits anyway)
+        wait_for_plan=args.mode == 'realtime',
         sim_prefix=netns_prefix(getattr(args, 'sim_netns', None)))
 
 

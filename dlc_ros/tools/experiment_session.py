@@ -28,7 +28,9 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rcl_interfaces.msg import Log
 from rcl_interfaces.srv import SetParameters
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -44,6 +46,10 @@ from dlc_ros.tools.children import ChildError, Children, wait_until
 #: QoS of the placeholders: the one of every simulator and controller publisher (reliable,
 #: volatile, depth 10), so the recorder's request adapted to it matches the real publishers.
 PLACEHOLDER_QOS = COMMAND_QOS
+#: /rosout as rclpy publishes it (reliable, transient local): a line logged before the
+#: match is still delivered.
+ROSOUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class Monitor:
@@ -60,6 +66,14 @@ class Monitor:
         self.placeholders = {}
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diag, 10)
         self.events, self.applied = [], []
+        # the controller's INFO 'trajectory accepted' on /rosout: its diagnostics run on sim
+        # time, which does not advance before the simulator starts
+        self.plan_accepted = False
+        self.node.create_subscription(Log, '/rosout', self._on_log, ROSOUT_QOS)
+
+    def _on_log(self, msg):
+        if msg.name == 'dlc_controller' and msg.msg.startswith('trajectory accepted'):
+            self.plan_accepted = True
 
     def schedule(self, events):
         """Set parameters on /sim when /clock reaches each (time s, {name: value}) of events."""
@@ -156,6 +170,11 @@ def run_session(spec, log=print):
                    'the controller and the recorder to subscribe the trajectory', children)
         # after the match: the controller's subscription is volatile (docs/interface.md)
         monitor.publish_plan(spec['plan'], spec['start'])
+        if spec.get('wait_for_plan'):
+            # fault: a 90-lap plan (181,501 points) took the controller seconds to convert;
+            # the realtime simulator ran on and the plan's start was refused as past
+            wait_until(lambda: monitor.plan_accepted, up,
+                       'the controller to accept the trajectory', children)
         children.start('sim', 'sim_bridge.sim_node', (), spec['sim_ros_args'],
                        spec.get('sim_prefix', ()))
         wait_until(lambda: all(monitor.has_real_publisher(t) for t in topics), up,
