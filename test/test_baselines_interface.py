@@ -16,6 +16,7 @@ SUPPLIES = {
     registry.TRUE_JACOBIAN: {'jacobian_fn': ur5e_jacobian},
     registry.INITIAL_JACOBIAN: {'initial_jacobian': ur5e_jacobian(HOME_Q3)},
     registry.KINEMATIC_STRUCTURE: {'dh_table': ur5e.TABLE, 'fixed_angles': WRISTS},
+    registry.POSE_NOISE: {'measurement_noise': 0.0},
 }
 
 
