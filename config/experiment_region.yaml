@@ -4,7 +4,7 @@
 # What differs from the paper, and why (docs/gains.md has the evidence and the commands):
 # - alpha_* = 4, beta_* = 0.1 (chosen 17 Dec by the admissibility rule of docs/gains.md: no
 #   diverged or lost run in the quick condition grid, every condition x lemniscate/circle x 3
-#   seeds, then the most accurate). alpha 4096 / beta 0.001 is 10-20x more accurate with exact
+#   seeds, then the most accurate). alpha 4096 / beta 0.001 is more accurate with exact
 #   sensing (ROS experiment tracking 0.09 mm vs 1.6 mm) but lost the fast circle under the
 #   camera condition (2 of 3 seeds) and after a 0.15 m tool grasp (3 of 3): it is shipped as
 #   config/experiment_high_gain.yaml for exact sensing and a fixed tool (experiment --config).
