@@ -139,5 +139,14 @@ def run_node(name, make_node, executor, stop=None, refused=()):
     finally:
         if node is not None:
             node.destroy_node()
-        rclpy.try_shutdown()
+        _try_shutdown()
     return 0
+
+
+def _try_shutdown():
+    """Shut the default context down unless rclpy's signal handler just did."""
+    try:
+        rclpy.try_shutdown()
+    except Exception:  # noqa: B902 - RCLError 'rcl_shutdown already called': the race
+        if rclpy.ok():
+            raise
