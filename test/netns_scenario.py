@@ -209,7 +209,10 @@ def run_case(loop, hosts, name, kind, value, log):
     late = t_down + ctrl.p['joint_state_timeout'] + LAG
     out['steps_after_timeout_and_lag'] = sum(1 for t, what in events
                                              if t > late and what == 'step')
-    out['last_published_is_watchdog_zero'] = bool(events) and 'watchdog' in events[-1][1]
+    # the last word was a zero: the watchdog's, or the first state's after the link came
+    # back (it can arrive before t_up is read, the sim answering within ms)
+    out['last_published'] = events[-1][1] if events else None
+    out['last_published_is_zero'] = bool(events) and events[-1][1] != 'step'
     resends = loop.resends
     out['tracking_again_s'] = wait_tracking(
         loop, t_up, f'{name}: tracking within {BOUND * 1e3:g} mm again') - t_up

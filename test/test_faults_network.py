@@ -132,9 +132,9 @@ def test_link_down_zero_command_sim_stops_both_recover(scenario, name):
         # the watchdog zeroed the command during the outage (timed at publication)
         assert case['watchdog_fired'] and case['watchdog_zero_published']
         if case['value'] >= 5.0:
-            # ... and was the last word: states that came before the cut can still be
-            # stepped late on a loaded executor (up to 2.7 s seen), never 5 s late
-            assert case['last_published_is_watchdog_zero']
+            # ... and a zero was the last word: states that came before the cut can still
+            # be stepped late on a loaded executor (up to 2.7 s seen), never 5 s late
+            assert case['last_published_is_zero'], case['last_published']
         # the arm stood still (settled) for the rest of the outage
         # from when ip had cut the link (it can take a second or more under load)
         _, speed = _sim_side(recording, case['wall_cut'] + COMMAND_TIMEOUT + 0.5,
