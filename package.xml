@@ -27,6 +27,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- pip-only (no rosdep key): mujoco, mcap, mcap-ros2-support;
        see requirements/python.txt -->
+  <!-- optional, not declared: numba (pip, requirements/python.txt) compiles the
+       core step (parameter core_kernel); without it the numpy step runs -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -48,6 +48,7 @@ dlc_controller:
     max_joint_velocity: 1.0
     command_norm_limit: 50.0
     weight_norm_limit: 10000.0
+    core_kernel: auto               # numba when it imports, else numpy (docs/realtime.md)
     # node plumbing
     controller_type: deep
     robot: ur5e

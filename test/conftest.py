@@ -4,6 +4,8 @@ Pytest fixtures shared by the whole suite.
 Every test session reserves its own ROS_DOMAIN_ID (ros-jazzy-domain-coordinator)
 and keeps discovery on localhost, so parallel runs on one machine never see
 each other's nodes.  Subprocesses started by tests inherit both variables.
+The compiled core step (core_kernel, dlc_ros.core.compiled_step) is compiled
+once at the start, so no controller started by a test pays the compile.
 """
 
 import os
@@ -27,6 +29,13 @@ def ros_domain():
     with domain_id() as did:
         os.environ['ROS_DOMAIN_ID'] = str(did)
         yield did
+
+
+@pytest.fixture(scope='session', autouse=True)
+def compiled_core_step():
+    """Compile the numba core step once per session (later processes load the cache)."""
+    from dlc_ros.core import compiled_step
+    return compiled_step.warm_cache()
 
 
 @pytest.fixture

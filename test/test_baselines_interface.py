@@ -100,6 +100,7 @@ def test_an_over_limit_update_latches_an_error_for_every_learner(name):
     before = [a.copy() for a in ctrl.parameters()]
     # a limit just above today's norms: the first update that grows one trips it
     ctrl.set_config(ctrl.config.replace(weight_norm_limit=max(norms) * (1 + 1e-12)))
+    ctrl.select_kernel('numpy')       # the patched hook below is the numpy step's
     original = type(ctrl).learn
 
     def growing(self, s):

@@ -151,7 +151,8 @@ def test_region_variant_does_not_adapt_tracking_layers_inside_the_bound():
 
 
 def test_weight_divergence_guard_latches_and_keeps_last_good_weights(monkeypatch):
-    ctrl = DeepJacobianController(ControllerConfig.tracking())
+    # the patch is in the numpy step (test_core_kernels: the compiled step's guards)
+    ctrl = DeepJacobianController(ControllerConfig.tracking(core_kernel='numpy'))
     ctrl.reset(X)
     ctrl.step(**_args())
     before = _snapshot(ctrl)
@@ -189,7 +190,7 @@ def test_command_norm_guard():
 
 
 def test_non_finite_weight_update_is_rejected(monkeypatch):
-    ctrl = DeepJacobianController()
+    ctrl = DeepJacobianController(ControllerConfig(core_kernel='numpy'))   # patched: numpy
     ctrl.reset(X)
     before = _snapshot(ctrl)
 

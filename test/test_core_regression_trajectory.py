@@ -11,12 +11,15 @@ teacher problem of core_support (perturbed start, kinematic plant,
 lemniscate) and checks q, x, the observers x_hat (2, 3), sums over the
 steps of qdot . [1, 2, 3], potentials, cond, estimated errors, weight norms,
 damped, velocity_scaled and kp, and two checksums of the final weights.
+Both core kernels (core_kernel numpy, the reference, and numba where it
+imports) are pinned to the same values.
 """
 
 from core_support import DT, lemniscate, perturbed_weights, Q0, teacher_network
 import numpy as np
 import pytest
 
+from dlc_ros.core import compiled_step
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
 
@@ -74,8 +77,9 @@ REFERENCE = {
 }
 
 
-def _trajectory_summary(variant, steps=200, **overrides):
+def _trajectory_summary(variant, steps=200, kernel='numpy', **overrides):
     """Run the closed loop and return the summary vector (22,) described above."""
+    overrides['core_kernel'] = kernel
     if variant == 'tracking':
         cfg = ControllerConfig.tracking(kp_ramp_duration=0.1, **overrides)
     else:
@@ -101,8 +105,11 @@ def _trajectory_summary(variant, steps=200, **overrides):
                            [w @ np.arange(w.size) / w.size, w.sum()]])
 
 
+@pytest.mark.parametrize('kernel', ['numpy', 'numba'])
 @pytest.mark.parametrize('case', sorted(CASES))
-def test_closed_loop_matches_reference(case):
+def test_closed_loop_matches_reference(case, kernel):
+    if kernel == 'numba' and compiled_step.numba_problem():
+        pytest.skip(compiled_step.numba_problem())
     variant, overrides = CASES[case]
-    got = _trajectory_summary(variant, **overrides)
+    got = _trajectory_summary(variant, kernel=kernel, **overrides)
     np.testing.assert_allclose(got, REFERENCE[case], rtol=1e-9, atol=1e-15)

@@ -68,7 +68,7 @@ def test_tracking_variant_learns_the_teacher_jacobian():
 
 
 def test_tracking_variant_with_flipped_laws_does_worse(flipped_laws):
-    r = _run(ControllerConfig.tracking(), 0.3)
+    r = _run(ControllerConfig.tracking(core_kernel='numpy'), 0.3)   # the flip is in numpy's
     _print('tracking flipped', r)
     assert _worse_or_stopped(r, than=1.2e-3)        # correct laws: ~1.2 mm last lap
 
@@ -88,7 +88,7 @@ def test_region_variant_approaches_the_bound():
 
 
 def test_region_variant_with_flipped_laws_does_worse(flipped_laws):
-    r = _run(ControllerConfig(kp_ramp_duration=4.0), 0.3)
+    r = _run(ControllerConfig(kp_ramp_duration=4.0, core_kernel='numpy'), 0.3)
     _print('region flipped', r)
     assert _worse_or_stopped(r, than=1.4e-3)
 

@@ -1,5 +1,5 @@
 """
-Core suite: compute time of one controller step, for every controller.
+Core suite: compute time of one controller step, for every controller and both kernels.
 
 Each controller of the roster runs on a kinematic plant of the robot
 description (``robot``, default the UR5e; exact DH kinematics, q += dt qdot
@@ -9,9 +9,15 @@ reference and the true Jacobian are outside the timed call: the plant
 evaluates J(q) before the step and A0 reads it, as the controller node's A0
 reads the last /sim/jacobian (the simulator computes it).  ``cpu_`` figures
 time the same calls on the thread's CPU clock (time.thread_time_ns), which
-a loaded machine inflates less than the wall clock.  The deep
-controller is also timed by dlc_ros.bench.core_step (the core's own
-micro-benchmark, teacher plant) when that module exists.
+a loaded machine inflates less than the wall clock.
+
+Both core kernels (``core_kernel``, dlc_ros.core.compiled_step) are timed in
+the same run: a numpy controller and, where the controller has a compiled
+step and numba imports, a numba one, each on its own plant, stepped
+alternately in one loop (who goes first alternates), so both see the same
+load; ``ratio`` is numba / numpy of the medians.  The deep controller is
+also timed by dlc_ros.bench.core_step (the core's own micro-benchmark,
+teacher plant).
 """
 
 import os
@@ -23,57 +29,87 @@ from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.roster import build, NAMES
 from dlc_ros import robots
 
+#: The kernels timed side by side.
+KERNELS = ('numpy', 'numba')
 
-def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print, robot='ur5e'):
-    """Return timing_figures of ``steps`` timed steps of controller ``name``."""
-    arm = robots.get(robot)
-    idx = arm.controlled_indices()
-    q = np.array(arm.home, dtype=float)
-    x0 = arm.tool0_position(q)
 
-    J_now = [arm.position_jacobian(q)[:, idx]]
+class _Lane:
+    """One controller on its own plant (a kinematic arm) with its timing samples."""
 
-    def true_jacobian():
-        return J_now[0]
+    def __init__(self, name, kernel, arm, log, robot):
+        self.arm, self.idx = arm, arm.controlled_indices()
+        self.q = np.array(arm.home, dtype=float)
+        self.x0 = arm.tool0_position(self.q)
+        self.J_now = arm.position_jacobian(self.q)[:, self.idx]
+        self.ctrl = build(name, lambda: self.J_now, self.q, log=log, robot=robot)
+        self.kernel = self.ctrl.select_kernel(kernel)
+        self.ctrl.reset(self.x0)
+        self.qdot = np.zeros(len(self.idx))
+        self.samples, self.cpu = [], []
 
-    ctrl = build(name, true_jacobian, q, log=log, robot=robot)
-    ctrl.reset(x0)
-    qdot = np.zeros(len(idx))
-    samples, cpu = [], []
-    for i in range(warmup + steps):
-        t = i * dt
+    def step(self, t, dt, keep):
         w = 2.0 * np.pi / 4.0
-        x_d = x0 + 0.02 * np.array([np.cos(w * t) - 1.0, np.sin(w * t), 0.0])
+        x_d = self.x0 + 0.02 * np.array([np.cos(w * t) - 1.0, np.sin(w * t), 0.0])
         xdot_d = 0.02 * w * np.array([-np.sin(w * t), np.cos(w * t), 0.0])
-        x = arm.tool0_position(q)
-        J_now[0] = arm.position_jacobian(q)[:, idx]
+        q, idx = self.q, self.idx
+        x = self.arm.tool0_position(q)
+        self.J_now = self.arm.position_jacobian(q)[:, idx]
         c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
-        res = ctrl.step(q[idx], qdot, x, x_d, xdot_d, dt, t)
+        res = self.ctrl.step(q[idx], self.qdot, x, x_d, xdot_d, dt, t)
         t1, c1 = time.perf_counter_ns(), time.thread_time_ns()
-        if i >= warmup:
-            samples.append((t1 - t0) * 1e-9)
-            cpu.append((c1 - c0) * 1e-9)
-        qdot = res.qdot
-        q[idx] += dt * qdot
-    out = timing_figures(samples)
-    out.update({f'cpu_{k}': v for k, v in timing_figures(cpu).items() if k.endswith('_us')})
-    return out
+        if keep:
+            self.samples.append((t1 - t0) * 1e-9)
+            self.cpu.append((c1 - c0) * 1e-9)
+        self.qdot = res.qdot
+        q[idx] += dt * self.qdot
+
+    def figures(self):
+        out = timing_figures(self.samples)
+        out.update({f'cpu_{k}': v for k, v in timing_figures(self.cpu).items()
+                    if k.endswith('_us')})
+        out['kernel'] = self.kernel
+        fast = self.ctrl._fast
+        out['fallback_steps'] = fast.fallbacks if fast is not None else None
+        return out
+
+
+def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print, robot='ur5e',
+                    kernels=KERNELS):
+    """
+    Return {kernel: timing_figures} of ``steps`` timed steps of controller ``name``.
+
+    A kernel the controller does not have (no compiled step, or numba
+    missing) is left out; every lane is built, and warmed up, before the loop.
+    """
+    arm = robots.get(robot)
+    lanes = []
+    for kernel in kernels:
+        lane = _Lane(name, 'auto' if kernel == 'numba' else kernel, arm, log, robot)
+        if lane.kernel == kernel:
+            lanes.append(lane)
+    for i in range(warmup + steps):
+        order = lanes if i % 2 == 0 else lanes[::-1]
+        for lane in order:
+            lane.step(i * dt, dt, i >= warmup)
+    return {lane.kernel: lane.figures() for lane in lanes}
 
 
 def run(controllers=NAMES, steps=3000, log=print, robot='ur5e'):
-    """Return {'controllers': {name: timing}, 'core_step': dict or reason}."""
+    """Return {'controllers': {name: {kernel: timing}}, 'core_step': dict or reason, ...}."""
     out = {'controllers': {}, 'robot': robot}
     for name in controllers:
-        out['controllers'][name] = fig = time_controller(name, steps, log=log, robot=robot)
-        log(f'  {name:22s} median {fig["median_us"]:7.1f} us, p99 {fig["p99_us"]:7.1f} us '
-            f'(CPU median {fig["cpu_median_us"]:6.1f} us); load average '
-            f'{os.getloadavg()[0]:.2f}')
+        out['controllers'][name] = figs = time_controller(name, steps, log=log, robot=robot)
+        load = os.getloadavg()[0]
+        for kernel, fig in figs.items():
+            log(f'  {name:22s} {kernel:5s} median {fig["median_us"]:7.1f} us, p99 '
+                f'{fig["p99_us"]:7.1f} us (CPU median {fig["cpu_median_us"]:6.1f} us); '
+                f'load average {load:.2f}')
     try:
         from dlc_ros.bench import core_step
     except ImportError as exc:
         out['core_step'] = f'not available ({exc})'
     else:
-        out['core_step'] = {v: core_step.run(steps=steps, variant=v)
+        out['core_step'] = {v: core_step.run_kernels(steps=steps, variant=v, log=log)
                             for v in ('region', 'tracking')}
     out['loadavg'] = list(os.getloadavg())
     return out

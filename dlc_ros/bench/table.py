@@ -36,16 +36,22 @@ def tracking_table(rows):
 
 
 def core_table(core):
-    """Return the per-step compute time table."""
-    nan = float('nan')
-    rows = [(name, f['median_us'], f['p99_us'], f.get('cpu_median_us', nan))
-            for name, f in core['controllers'].items()]
+    """Return the per-step compute time table: both kernels side by side, numba / numpy."""
+    def cells(figs):
+        a, b = figs.get('numpy'), figs.get('numba')
+        ratio = b['median_us'] / a['median_us'] if a and b else None
+        return [f[k] if f else None for f in (a, b) for k in ('median_us', 'p99_us')] + [
+            ratio, a.get('cpu_median_us') if a else None,
+            b.get('cpu_median_us') if b else None]
+
+    rows = [[name] + cells(figs) for name, figs in core['controllers'].items()]
     step = core.get('core_step')
     if isinstance(step, dict):
-        rows += [(f'core_step.run ({v})', f['median_us'], f['p99_us'], nan)
-                 for v, f in step.items()]
-    text = render(('controller step', 'median us', 'p99 us', 'CPU median us'), rows,
-                  ('s', '.1f', '.1f', '.1f'))
+        rows += [[f'core_step.run ({v})'] + cells(figs) for v, figs in step.items()]
+    text = render(('controller step', 'numpy median us', 'numpy p99 us', 'numba median us',
+                   'numba p99 us', 'numba / numpy', 'numpy CPU median us',
+                   'numba CPU median us'), rows,
+                  ('s', '.1f', '.1f', '.1f', '.1f', '.3f', '.1f', '.1f'))
     if 'loadavg' in core:
         text += '\nload average (1, 5, 15 min) at the end: ' + ', '.join(
             f'{v:.2f}' for v in core['loadavg'])

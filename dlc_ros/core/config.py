@@ -26,6 +26,8 @@ from dlc_ros.core.update_laws import WEIGHT_STEPS
 
 VARIANTS = ('region', 'tracking')
 ETA_MODES = ('per_step', 'per_second')
+#: Values of ``core_kernel`` (dlc_ros.core.compiled_step).
+CORE_KERNELS = ('auto', 'numpy', 'numba')
 
 
 class ConfigError(ValueError):
@@ -141,6 +143,11 @@ PARAMETER_SPECS = (
     _p('weight_norm_limit', 'double', 1e4,
        'divergence guard: a weight layer with a larger Frobenius norm stops the '
        'controller (ERROR, latched, last good weights kept)', 1e-6, 1e12),
+    _p('core_kernel', 'string', 'auto',
+       'implementation of the core step: numpy (the reference), numba (the same step '
+       'compiled, dlc_ros.core.kernels; refused when numba does not import) or auto '
+       '(numba when it imports, else numpy); controllers without a compiled step '
+       '(all but deep and A0) run numpy', read_only=True, choices=CORE_KERNELS),
 )
 
 _SPECS = {s.name: s for s in PARAMETER_SPECS}

@@ -15,6 +15,10 @@ bad update) runs these hooks, all from the same pre-update weights:
   ``weight_step``: bounded (update_laws.bounded_step, eqB1-eqB3) or
   explicit Euler, W += dt_l g alpha f(W).
 
+These hooks are the reference; with ``core_kernel`` numba (or auto with numba
+installed) the same step runs compiled (dlc_ros.core.kernels.deep_step), in
+this class only, not in its subclasses.
+
 k_pl = k_p (Section 4) both follow the ramp clock t.
 """
 
@@ -37,7 +41,7 @@ __all__ = ['DeepJacobianController', 'ERROR', 'OK', 'StepResult', 'WARN']
 @registry.register('deep', "the paper's deep Jacobian controller (loads weights_file)",
                    label='deep', order=0)
 class DeepJacobianController(StepPipeline):
-    """The paper's modular deep-Jacobian learning controller (numpy only)."""
+    """The paper's modular deep-Jacobian learning controller (numpy, or compiled)."""
 
     name = 'deep'
     capabilities = frozenset({WEIGHTS_FILE, LEARNING, REINITIALISE})
@@ -51,6 +55,7 @@ class DeepJacobianController(StepPipeline):
         self._observers_ready = False
         if weights_file:
             self.load(weights_file)
+        self.select_kernel(self.config.core_kernel)
 
     @staticmethod
     def default_config():

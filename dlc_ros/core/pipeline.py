@@ -24,6 +24,12 @@ Nothing is committed on ERROR (parameters and observer states stay, qdot is
 zero).  Latched faults clear by :meth:`StepPipeline.clear_fault`, and by
 loading or re-initialising the parameters.
 
+``core_kernel`` (:meth:`StepPipeline.select_kernel`): a controller with a
+compiled step (dlc_ros.core.compiled_step: the deep controller and A0) runs
+all of the above as one numba call when numba imports; any step that call
+cannot finish as this one would (an ERROR, a hand-over to the SVD) runs
+this numpy step instead.  This module stays the reference.
+
 A controller declares what it can do in ``capabilities`` (:data:`WEIGHTS_FILE`
 save/load, :data:`LEARNING` on/off, :data:`REINITIALISE`) and registers
 itself with its needs in dlc_ros.core.registry.
@@ -140,6 +146,9 @@ class StepPipeline:
         self._no_errors = np.zeros((0, self.task_dim))
         self._norm_arrays = ()
         self._norm_values = []
+        self._fast = None
+        #: The step that runs (``numpy`` or ``numba``) and why (select_kernel).
+        self.core_kernel, self.core_kernel_note = 'numpy', 'no compiled step'
 
     @staticmethod
     def default_config():
@@ -172,10 +181,26 @@ class StepPipeline:
         """Clear a latched fault (parameters are kept)."""
         self.fault = ''
 
+    def select_kernel(self, name):
+        """
+        Choose the step's implementation (``core_kernel``: auto, numpy or numba); return it.
+
+        numba compiles (or loads its cache) here, not on a step; ConfigError
+        for numba when numba does not import (dlc_ros.core.compiled_step).
+        """
+        if name == 'numpy':               # the reference: no numba import at all
+            self._fast, self.core_kernel, self.core_kernel_note = None, 'numpy', \
+                'core_kernel = numpy'
+        else:
+            from dlc_ros.core import compiled_step
+            self._fast, self.core_kernel, self.core_kernel_note = compiled_step.select(
+                self, name)
+        return self.core_kernel
+
     def set_config(self, config):
         """Switch to a new validated config; ConfigError if a structural setting changes."""
         config.validate()
-        for name in self.structural_settings:
+        for name in self.structural_settings + ('core_kernel',):
             if getattr(config, name) != getattr(self.config, name):
                 raise ConfigError(f'{name} is read-only at run time '
                                   f'({getattr(self.config, name)!r} -> '
@@ -231,6 +256,11 @@ class StepPipeline:
         return self._no_errors, np.array([0.5 * float(np.dot(s.dx, s.dx))])
 
     # ------------------------------------------------------------------ step
+    def kp_at(self, t):
+        """Return k_p = k_pl at time t (s) on the trajectory clock (Section 4 ramp)."""
+        c = self.config
+        return kp_ramp(t - c.kp_ramp_start_time, c.kp_initial, c.kp_final, c.kp_ramp_duration)
+
     def _norms(self, arrays):
         """Return the Frobenius norms (floats) of ``arrays``, cached per array object."""
         cached = self._norm_arrays
@@ -259,6 +289,11 @@ class StepPipeline:
         dt (s) since the previous step (> 0); t (s) since the current
         trajectory started (k_p ramp clock).
         """
+        fast = self._fast
+        if fast is not None:              # the compiled step (None: run this one)
+            res = fast.step(q, qdot, x, x_d, xdot_d, dt, t)
+            if res is not None:
+                return res
         c = self.config
         try:
             q, qdot, x, x_d, xdot_d, dt, t = step_inputs(self.num_joints, self.task_dim,
@@ -279,8 +314,7 @@ class StepPipeline:
         s = self._step
         s.q, s.qdot, s.x, s.x_d, s.xdot_d, s.dt, s.t = q, qdot, x, x_d, xdot_d, dt, t
         s.norms = norms
-        s.kp = kp = kp_ramp(t - c.kp_ramp_start_time, c.kp_initial, c.kp_final,
-                            c.kp_ramp_duration)
+        s.kp = kp = self.kp_at(t)
         s.dx = x - x_d
         s.dt_learn = dt if dt <= c.max_step_dt else c.max_step_dt
 

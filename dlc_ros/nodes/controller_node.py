@@ -125,7 +125,8 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         self.get_logger().info(
             f'{self.kind} ({self.config.variant}) controller on {self.controlled}, hidden '
             f'{self.config.hidden_sizes}, weights '
-            f'{self.p["weights_file"] or "random (seed %d)" % self.config.init_seed}')
+            f'{self.p["weights_file"] or "random (seed %d)" % self.config.init_seed}; core '
+            f'step {self.core.core_kernel} ({self.core.core_kernel_note})')
 
     # ------------------------------------------------------------ parameters
     def _apply_parameters(self, params):

@@ -5,6 +5,8 @@ Suites (default: all that are available):
 
 - ``core``: compute time per controller step (median, p99) of every
   controller (dlc_ros.bench.compute), plus the core's own micro-benchmark;
+  both core kernels (core_kernel numpy and numba) side by side in the same
+  run, their ratio and the load average;
 - ``tracking``: every controller closed loop on the in-process MuJoCo UR5e
   at 500 Hz on the paper's lemniscate and a circle (dlc_ros.bench.tracking);
 - ``sim``: the simulator's benchmark (sim_bridge.bench.run);

@@ -8,7 +8,8 @@ simulator's ground truth (``/sim/jacobian``, :meth:`ArmSim.jacobian`) or
 a robot description's ``position_jacobian``.  With J exact the
 closed loop is the linear error dynamics dx' = -k_p dx (Remark after
 Theorem 1 of the paper: the first two terms of eq16 with J known).
-Nothing is learned.  J^+ is the core's damped pseudo-inverse.
+Nothing is learned.  J^+ is the core's damped pseudo-inverse.  With
+``core_kernel`` numba the step runs compiled (kernels.oracle_step).
 """
 
 import numpy as np
@@ -38,6 +39,7 @@ class KnownJacobianController(StepPipeline):
         if not callable(jacobian_fn):
             raise TypeError('jacobian_fn must be callable: q (m,) -> J (p, m)')
         self.jacobian_fn = jacobian_fn
+        self.select_kernel(self.config.core_kernel)
 
     def jacobian(self, q):
         """Return the true Jacobian (p, m) from the callable."""

@@ -1,0 +1,800 @@
+r"""
+The compiled core step: the numpy step of the deep controller and of A0, as loops.
+
+Each function mirrors a numpy reference of the core (named in its docstring)
+with the same operations, in the same order where round-off could tell them
+apart; the numpy code stays the reference to check against the paper, and
+test_core_kernels checks that the two give the same StepResult (commands,
+weights, observers) to about 1e-12 over hundreds of steps.
+
+- :func:`forward`: the column networks (network.ColumnNetworks.forward; eq000,
+  eq0000, eq0);
+- :func:`pinv_p3`: the closed-form damped pseudo-inverse
+  (safety.damped_pinv_p3);
+- :func:`error_terms`: E and S of eq16 / eq16a with the potential (eq17,
+  eq19, eq11, eqR1: controller.DeepJacobianController.command);
+- :func:`observers`: eq1 / eq1a by the implicit step (observers.observer_step);
+- :func:`input_layer`, :func:`output_layer`: one step of eq9 / eq25 and
+  eq10 / eq261, explicit Euler or bounded (eqB2-eqB4; update_laws);
+- :func:`raise_sigma_min`: eqP1 (controller._raise_sigma_min) for a square J;
+- :func:`deep_step`, :func:`oracle_step`: the common path of
+  pipeline.StepPipeline.step for DeepJacobianController and A0.
+
+A step the kernel cannot finish as the pipeline would (any ERROR, a J the
+closed form hands to the SVD, eqP1 with m > 3) returns FALLBACK in
+``info[I_CODE]`` having changed none of its inputs, and the caller runs the
+numpy step instead (dlc_ros.core.compiled_step).  Without numba (or with a
+numba that does not import) the functions stay plain Python and
+:data:`COMPILED` is False: the controllers then run numpy.
+"""
+
+import math
+
+import numpy as np
+
+try:
+    from numba import njit as _njit
+except Exception as exc:  # noqa: BLE001 - numba missing, or built for another numpy
+    _njit = None
+    UNAVAILABLE = f'numba does not import ({type(exc).__name__}: {exc})'
+else:
+    UNAVAILABLE = ''
+
+#: True when the functions below are numba-compiled (numba imported).
+COMPILED = _njit is not None
+
+
+def _jit(f):
+    # cache=True: compiled once per machine (next to the source, or numba's user cache
+    # where that is read-only); error_model numpy: a division by 0 gives inf, no check
+    if not COMPILED:
+        return f
+    try:
+        return _njit(cache=True, error_model='numpy')(f)
+    except RuntimeError:      # no writable cache directory at all: compile in each process
+        return _njit(error_model='numpy')(f)
+
+
+#: info[I_CODE] values.
+DONE, FALLBACK = 0.0, 1.0
+
+# Layout of the config vector (compiled_step.config_vector) ...
+(C_TRACKING, C_TANH, C_KS, C_KSL, C_B, C_BL, C_A, C_AL, C_N, C_XIMAX, C_SIGTHR, C_LMAX,
+ C_VMAX, C_CMDMAX, C_WMAX, C_DTMAX, C_ETA, C_PERIOD, C_BOUNDED, C_NU, C_KAPPA, C_ELIM, C_AMI,
+ C_AMO, C_ATI, C_ATO, C_BMI, C_BMO, C_BTI, C_BTO, C_MODULES, C_FLOOR) = range(32)
+#: ... and its length.
+CONFIG_SIZE = 32
+
+# ... and of the info vector a step returns (deep_step: then the n + L new weight
+# norms, then n + L flags, 1 where that array changed).
+I_CODE, I_S1, I_S2, I_S3, I_DAMPED, I_SCALED, I_LEARNED = range(7)
+#: Length of the info vector without the deep step's norms and flags.
+INFO_SIZE = 7
+
+# The closed form's hand-over bounds (safety.damped_pinv_p3).
+_GAP_MIN = 1e-9
+_SPLIT_MIN = 1e-8
+_RANK2_MIN = 1e-5
+_KAPPA_MAX = 1e6
+
+
+@_jit
+def forward(W, q, tanh_act, Z, U, DZ, cols):
+    """
+    Evaluate every column network at q (eq000, eq0000): network.ColumnNetworks.forward.
+
+    W: the n weight arrays; Z, U, DZ (n, m, h_max): z_l, u_l, sigma'(u_l) of
+    layer l = 1..n-1 in [l, k, :h_l], Z[0, k, :m] = q (z_0k = q); cols (m, p)
+    the rows j_k^T (eq0: J_hat = cols^T).  sigmoid through tanh as
+    activations.sigmoid, sigma' from the output.
+    """
+    n = len(W)
+    m = q.shape[0]
+    for k in range(m):
+        for j in range(m):
+            Z[0, k, j] = q[j]
+    for ll in range(1, n):
+        Wl = W[ll - 1]
+        h, h_in = Wl.shape[1], Wl.shape[2]
+        for k in range(m):
+            for i in range(h):
+                acc = 0.0
+                for j in range(h_in):
+                    acc += Wl[k, i, j] * Z[ll - 1, k, j]
+                U[ll, k, i] = acc
+                if tanh_act:
+                    z = math.tanh(acc)
+                    DZ[ll, k, i] = 1.0 - z * z
+                else:
+                    z = math.tanh(acc * 0.5) * 0.5 + 0.5
+                    DZ[ll, k, i] = (1.0 - z) * z
+                Z[ll, k, i] = z
+    Wn = W[n - 1]
+    p, h_in = Wn.shape[1], Wn.shape[2]
+    for k in range(m):
+        for i in range(p):
+            acc = 0.0
+            for j in range(h_in):
+                acc += Wn[k, i, j] * Z[n - 1, k, j]
+            cols[k, i] = acc
+
+
+@_jit
+def pinv_p3(J, sigma_threshold, lambda_max, P, sv):
+    """
+    Write the damped pseudo-inverse of a 3 x m J (m >= 3) to P (m, 3): safety.damped_pinv_p3.
+
+    sv (3,) gets sigma_1 >= sigma_2 >= sigma_3.  Returns 1 (damped), 0
+    (undamped) or -1 where the closed form hands over to the SVD (P, sv
+    then undefined); the same formulas and bounds as the reference.
+    """
+    m = J.shape[1]
+    a00 = a01 = a02 = a11 = a12 = a22 = 0.0
+    for c in range(m):
+        u, v, w = J[0, c], J[1, c], J[2, c]
+        a00 += u * u
+        a01 += u * v
+        a02 += u * w
+        a11 += v * v
+        a12 += v * w
+        a22 += w * w
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    off = a01 * a01 + a02 * a02 + a12 * a12
+    pp2 = (b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0
+    if not pp2 > 0.0:
+        return -1
+    pp = math.sqrt(pp2)
+    r = 0.5 * (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+               + a02 * (a01 * a12 - b11 * a02)) / (pp2 * pp)
+    if not r >= _GAP_MIN - 1.0:
+        return -1
+    phi = math.acos(min(r, 1.0)) / 3.0
+    l1 = q + 2.0 * pp * math.cos(phi)
+    c00 = c01 = c02 = det_j = 0.0
+    if m == 3:
+        c00 = J[1, 1] * J[2, 2] - J[1, 2] * J[2, 1]
+        c01 = J[1, 2] * J[2, 0] - J[1, 0] * J[2, 2]
+        c02 = J[1, 0] * J[2, 1] - J[1, 1] * J[2, 0]
+        det_j = J[0, 0] * c00 + J[0, 1] * c01 + J[0, 2] * c02
+        det_a = det_j * det_j
+    else:
+        det_a = (a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02)
+                 + a02 * (a01 * a12 - a11 * a02))
+    s23 = 3.0 * q - l1
+    p23 = det_a / l1
+    disc = s23 * s23 - 4.0 * p23
+    if not disc >= _SPLIT_MIN * s23 * s23:
+        return -1
+    l2 = 0.5 * (s23 + math.sqrt(disc))
+    if not l2 >= _RANK2_MIN * l1:
+        return -1
+    if m != 3 and not l1 * l1 <= _KAPPA_MAX * p23:
+        return -1
+    l3 = p23 / l2
+    if l3 < 0.0:
+        l3 = 0.0
+    s1, s2, s3 = math.sqrt(l1), math.sqrt(l2), math.sqrt(l3)
+    sv[0], sv[1], sv[2] = s1, s2, s3
+    damped = s3 < sigma_threshold
+    if not damped and m == 3:
+        if not s3 >= _RANK2_MIN * s1:
+            return -1
+        k = 1.0 / det_j          # J^-1 = adj(J) / det(J)
+        P[0, 0] = c00 * k
+        P[0, 1] = (J[2, 1] * J[0, 2] - J[2, 2] * J[0, 1]) * k
+        P[0, 2] = (J[0, 1] * J[1, 2] - J[0, 2] * J[1, 1]) * k
+        P[1, 0] = c01 * k
+        P[1, 1] = (J[2, 2] * J[0, 0] - J[2, 0] * J[0, 2]) * k
+        P[1, 2] = (J[0, 2] * J[1, 0] - J[0, 0] * J[1, 2]) * k
+        P[2, 0] = c02 * k
+        P[2, 1] = (J[2, 0] * J[0, 1] - J[2, 1] * J[0, 0]) * k
+        P[2, 2] = (J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]) * k
+        return 0
+    lam2 = 0.0
+    if damped:
+        lam2 = lambda_max * lambda_max * (1.0 - (s3 / sigma_threshold) ** 2.0)
+    if not l1 + lam2 <= _KAPPA_MAX * (l3 + lam2):
+        return -1
+    a00 += lam2
+    a11 += lam2
+    a22 += lam2
+    k = 1.0 / ((l1 + lam2) * (l2 + lam2) * (l3 + lam2))
+    i00 = (a11 * a22 - a12 * a12) * k
+    i01 = (a02 * a12 - a01 * a22) * k
+    i02 = (a01 * a12 - a02 * a11) * k
+    i11 = (a00 * a22 - a02 * a02) * k
+    i12 = (a01 * a02 - a00 * a12) * k
+    i22 = (a00 * a11 - a01 * a01) * k
+    for c in range(m):
+        u, v, w = J[0, c], J[1, c], J[2, c]
+        P[c, 0] = u * i00 + v * i01 + w * i02
+        P[c, 1] = u * i01 + v * i11 + w * i12
+        P[c, 2] = u * i02 + v * i12 + w * i22
+    return 1 if damped else 0
+
+
+@_jit
+def region_terms(values, b, N, xi):
+    """
+    Write the region error eq17 of ``values`` to xi and return the potential eq11.
+
+    error_functions.region_terms_of_floats: xi_i = max(0, v^2 / b^2 - 1)^(N-1) v,
+    P = sum_i max(0, v^2 / b^2 - 1)^N / (2 N); N a float (pow as Python's).
+    """
+    b2 = b * b
+    pot = 0.0
+    for i in range(values.shape[0]):
+        v = values[i]
+        t = v * v / b2 - 1.0
+        if not t > 0.0:
+            t = 0.0
+        tn1 = t ** (N - 1.0)
+        xi[i] = tn1 * v
+        pot += tn1 * t
+    return pot / (2.0 * N)
+
+
+@_jit
+def error_terms(dx, cfg, E, S):
+    """
+    Write E, S of eq16 / eq16a for dx to E, S (p,); return the tracking potential.
+
+    controller.DeepJacobianController.command: tracking (eq16a) E = dx,
+    S = sgn(dx), P = |dx|^2 / 2; region (eq16) E = Delta xi (eq17) clipped
+    to +-xi_max where region_error_limit > 0 (eqR1), S = sat(dx) (eq19),
+    P of eq11.
+    """
+    p = dx.shape[0]
+    if cfg[C_TRACKING] != 0.0:
+        pot = 0.0
+        for i in range(p):
+            v = dx[i]
+            E[i] = v
+            S[i] = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+            pot += v * v
+        return 0.5 * pot
+    pot = region_terms(dx, cfg[C_B], cfg[C_N], E)
+    a = cfg[C_A]
+    k = 0.5 * np.pi / a
+    for i in range(p):
+        S[i] = math.sin(k * min(max(dx[i], -a), a))
+    lim = cfg[C_XIMAX]
+    if lim > 0.0:                                                    # eqR1
+        for i in range(p):
+            E[i] = min(max(E[i], -lim), lim)
+    return pot
+
+
+@_jit
+def _solve_region_scalar(R, c1, c2, b, a, N, tol):
+    """Return s >= 0 with s + c1 xi(s) + c2 sat(s) = R: observers._solve_region_scalar."""
+    if R >= b + c2:
+        b2, s = b * b, R
+        for _ in range(100):
+            r2 = s * s / b2
+            t = r2 - 1.0
+            tn = t ** (N - 2.0)
+            h = s + c1 * tn * t * s + c2 - R
+            step = h / (1.0 + c1 * (tn * t + (N - 1.0) * 2.0 * r2 * tn))
+            s -= step
+            if step <= tol:
+                break
+        return max(s, b)
+    if R >= a + c2:
+        return R - c2
+    k = 0.5 * math.pi / a
+    s = R / (1.0 + c2 * k)
+    for _ in range(100):
+        step = (s + c2 * math.sin(k * s) - R) / (1.0 + c2 * k * math.cos(k * s))
+        s -= step
+        if -step <= tol:
+            break
+    return min(s, a)
+
+
+@_jit
+def observers(Wo, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, E_hat, pots):
+    """
+    Advance the module observers by dt (eq1 / eq1a): observers.observer_step.
+
+    The network term sum_k Wo_lk Phi_lk (network.module_velocities) explicit,
+    the correction implicit at the new x: tracking in closed form, region by
+    the monotone Newton solve.  Writes x_hat_new, e_hat = x - x_hat_new and
+    E_hat (the error term of eq9 / eq10: e_hat, or its region error eq17)
+    (L, p), and the L module potentials to pots[:L].
+    """
+    L, p = x_hat.shape[0], x_hat.shape[1]
+    m = qdot.shape[0]
+    ks = cfg[C_KSL]
+    c1, c2 = dt * kp, dt * ks
+    r = np.empty((L, p))
+    big = 0.0
+    for ll in range(L):
+        Wl = Wo[ll]
+        h = Wl.shape[2]
+        for i in range(p):
+            vel = 0.0
+            for k in range(m):
+                acc = 0.0
+                for j in range(h):
+                    acc += Wl[k, i, j] * Z[ll + 1, k, j]
+                vel += qdot[k] * acc
+            v = x[i] - x_hat[ll, i]
+            v -= dt * vel
+            r[ll, i] = v
+            big = max(big, abs(v))
+    tracking = cfg[C_TRACKING] != 0.0
+    b, a, N = cfg[C_BL], cfg[C_AL], cfg[C_N]
+    tol = 1e-15 + 1e-13 * big
+    for ll in range(L):
+        for i in range(p):
+            v = r[ll, i]
+            if tracking:
+                e = abs(v)
+                e -= dt * ks
+                e = max(e, 0.0)
+                e /= 1.0 + dt * kp
+                e = math.copysign(e, v)
+            elif v != 0.0:
+                e = math.copysign(_solve_region_scalar(abs(v), c1, c2, b, a, N, tol), v)
+            else:
+                e = 0.0
+            e_hat[ll, i] = e
+            x_hat_new[ll, i] = x[i] - e
+    for ll in range(L):
+        if tracking:
+            pot = 0.0
+            for i in range(p):
+                E_hat[ll, i] = e_hat[ll, i]
+                pot += e_hat[ll, i] * e_hat[ll, i]
+            pots[ll] = 0.5 * pot
+        else:
+            pots[ll] = region_terms(e_hat[ll], b, N, E_hat[ll])
+
+
+@_jit
+def limit_error(e, limit):
+    """Scale e (p,) down to norm ``limit`` in place where longer: update_laws.limit_error."""
+    sq = 0.0
+    for i in range(e.shape[0]):
+        sq += e[i] * e[i]
+    norm = math.sqrt(sq)
+    if norm > limit:
+        f = min(1.0, limit / norm)
+        for i in range(e.shape[0]):
+            e[i] = e[i] * f
+
+
+@_jit
+def _normalised(c_grad, c_leak, r, kappa):
+    """Return (c_grad, c_leak) / (1 + c_grad r / kappa) (eqB4); kappa = 0: unchanged."""
+    if kappa > 0.0:
+        s = 1.0 / (1.0 + c_grad * r / kappa)
+        return c_grad * s, c_leak * s
+    return c_grad, c_leak
+
+
+@_jit
+def input_layer(W, W_out, z_index, Z, DZ, qdot, e, c_grad, c_leak, bounded, limit, w_norm,
+                kappa, out, acc, D):
+    r"""
+    Write one step of eq9 / eq25 for W (m, h, h_in) to out; return False if W is unchanged.
+
+    The gradient term G_k = d_k z_k^T, d_k = Phi'^T W_out_k^T e (Phi' from
+    DZ[z_index + 1], z_k = Z[z_index, k, :h_in], q for the first layer),
+    stepped as update_laws._input_step (explicit Euler: (1 - c_leak |e|) W +
+    c_grad G) or, ``bounded``, as update_laws._bounded_input_step (eqB4
+    normalisation, eqB2 m, eqB3 exact leakage; ||G||_F bounded by
+    ||d||_F ||z||_F).  ``acc``: out += (that step) - W instead (eqP1's
+    extra step on top of the laws').  e = 0 leaves W unchanged (False, out
+    not written).  D (m, h_max) is scratch.
+    """
+    m, h, h_in = W.shape[0], W.shape[1], W.shape[2]
+    p = e.shape[0]
+    e_sq = 0.0
+    for i in range(p):
+        e_sq += e[i] * e[i]
+    if e_sq == 0.0:
+        return False
+    e_norm = math.sqrt(e_sq)
+    d_sq = 0.0
+    for k in range(m):
+        for j in range(h):
+            back = 0.0
+            for i in range(p):
+                back += e[i] * W_out[k, i, j]
+            d = DZ[z_index + 1, k, j] * back
+            if bounded:
+                d *= qdot[k]
+                d_sq += d * d
+            else:
+                d *= c_grad * qdot[k]
+            D[k, j] = d
+    if bounded:
+        z_sq = 0.0
+        if z_index == 0:              # z_0k = q for every column: ||q||^2 once
+            for j in range(h_in):
+                z_sq += Z[0, 0, j] * Z[0, 0, j]
+        else:
+            for k in range(m):
+                for j in range(h_in):
+                    z_sq += Z[z_index, k, j] * Z[z_index, k, j]
+        g_sq = d_sq * z_sq                                            # ||G||_F^2 (bound)
+        c_grad, c_leak = _normalised(c_grad, c_leak, g_sq / e_sq, kappa)  # eqB4
+        c_leak *= e_norm
+        mm = 1.0 + (c_grad * math.sqrt(g_sq) + c_leak * w_norm) / limit   # eqB2
+        kk = c_leak / mm
+        lam = math.exp(-kk)                                           # eqB3
+        scale = (-math.expm1(-kk) / kk if kk > 0.0 else 1.0) * c_grad / mm
+        for k in range(m):
+            for j in range(h):
+                D[k, j] *= scale
+    else:
+        lam = 1.0 - c_leak * e_norm
+    for k in range(m):
+        for i in range(h):
+            d = D[k, i]
+            for j in range(h_in):
+                w = W[k, i, j]
+                v = w * lam + d * Z[z_index, k, j]
+                if acc:
+                    out[k, i, j] += v - w
+                else:
+                    out[k, i, j] = v
+    return True
+
+
+@_jit
+def output_layer(W_out, z_index, Z, U, DZ, qdot, e, c_grad, c_leak, bounded, limit, w_norm,
+                 kappa, out, acc, D):
+    r"""
+    Write one step of eq10 / eq261 for W_out (m, p, h) to out; False if unchanged.
+
+    G_k = e v_k^T with v_k = (z_k - Phi'_k u_k) qdot_k (Phi - Phi' u) of
+    hidden layer z_index: update_laws._output_step (Euler) or
+    _bounded_output_step (eqB4 with r = ||v||_F ||Phi||_F, eqB2, eqB3).
+    ``acc`` and D as :func:`input_layer`.
+    """
+    m, p, h = W_out.shape[0], W_out.shape[1], W_out.shape[2]
+    e_sq = 0.0
+    for i in range(p):
+        e_sq += e[i] * e[i]
+    e_norm = math.sqrt(e_sq)
+    if e_norm == 0.0:
+        return False
+    v_sq = 0.0
+    phi_sq = 0.0
+    for k in range(m):
+        for j in range(h):
+            z = Z[z_index, k, j]
+            v = z - DZ[z_index, k, j] * U[z_index, k, j]
+            v *= qdot[k]
+            D[k, j] = v
+            v_sq += v * v
+            f = z * qdot[k]
+            phi_sq += f * f
+    if bounded:
+        if kappa > 0.0:
+            c_grad, c_leak = _normalised(c_grad, c_leak, math.sqrt(v_sq * phi_sq),
+                                         kappa)                       # eqB4
+        c_leak *= e_norm
+        mm = 1.0 + (c_grad * e_norm * math.sqrt(v_sq) + c_leak * w_norm) / limit
+        kk = c_leak / mm
+        lam = math.exp(-kk)
+        scale = (-math.expm1(-kk) / kk if kk > 0.0 else 1.0) * c_grad / mm
+    else:
+        lam = 1.0 - c_leak * e_norm
+        scale = c_grad
+    for k in range(m):
+        for i in range(p):
+            coef = scale * e[i]
+            for j in range(h):
+                w = W_out[k, i, j]
+                v = w * lam + coef * D[k, j]
+                if acc:
+                    out[k, i, j] += v - w
+                else:
+                    out[k, i, j] = v
+    return True
+
+
+@_jit
+def _copy_if_new(W, out, changed, index):
+    """Copy W into out unless out already holds this step's new W (changed[index])."""
+    if changed[index] == 0.0:
+        out[:] = W
+        changed[index] = 1.0
+
+
+@_jit
+def _sym_null_vector(a00, a01, a02, a11, a12, a22, lam, out):
+    """Write the unit eigenvector of the symmetric 3 x 3 A for its eigenvalue lam to out."""
+    m00, m11, m22 = a00 - lam, a11 - lam, a22 - lam
+    # the null vector of A - lam I is the longest cross product of two of its rows
+    c = np.empty((3, 3))
+    c[0, 0] = a01 * a12 - a02 * m11
+    c[0, 1] = a02 * a01 - m00 * a12
+    c[0, 2] = m00 * m11 - a01 * a01
+    c[1, 0] = a01 * m22 - a02 * a12
+    c[1, 1] = a02 * a02 - m00 * m22
+    c[1, 2] = m00 * a12 - a01 * a02
+    c[2, 0] = m11 * m22 - a12 * a12
+    c[2, 1] = a12 * a02 - a01 * m22
+    c[2, 2] = a01 * a12 - m11 * a02
+    best, arg = -1.0, 0
+    for i in range(3):
+        nn = c[i, 0] * c[i, 0] + c[i, 1] * c[i, 1] + c[i, 2] * c[i, 2]
+        if nn > best:
+            best, arg = nn, i
+    f = 1.0 / math.sqrt(best)
+    for j in range(3):
+        out[j] = c[arg, j] * f
+
+
+@_jit
+def raise_sigma_min(W, Z, U, DZ, J, s3, gain, cfg, norms, newW, changed, D):
+    r"""
+    Add eqP1's step to the tracking layers' new weights (controller._raise_sigma_min).
+
+    dW/ds = alpha G(e = (sigma_f - sigma_min) u, qdot = v) without leakage,
+    (u, sigma_min, v) the smallest singular triple of the square J (3 x 3),
+    with the same weight step as the laws.  u and v are the eigenvectors of
+    J J^T and J^T J for sigma_min^2 (the sign of the pair does not matter:
+    G is bilinear in e and qdot), sigma_min = s3 from :func:`pinv_p3`.
+    """
+    n = len(W)
+    a = np.zeros((2, 6))
+    for side in range(2):
+        for c in range(3):
+            if side == 0:
+                u, v, w = J[0, c], J[1, c], J[2, c]
+            else:
+                u, v, w = J[c, 0], J[c, 1], J[c, 2]
+            a[side, 0] += u * u
+            a[side, 1] += u * v
+            a[side, 2] += u * w
+            a[side, 3] += v * v
+            a[side, 4] += v * w
+            a[side, 5] += w * w
+    lam = s3 * s3
+    uu = np.empty(3)
+    vv = np.empty(3)
+    _sym_null_vector(a[0, 0], a[0, 1], a[0, 2], a[0, 3], a[0, 4], a[0, 5], lam, uu)
+    _sym_null_vector(a[1, 0], a[1, 1], a[1, 2], a[1, 3], a[1, 4], a[1, 5], lam, vv)
+    ujv = 0.0
+    for i in range(3):
+        for j in range(3):
+            ujv += uu[i] * J[i, j] * vv[j]
+    if ujv < 0.0:
+        for j in range(3):
+            vv[j] = -vv[j]
+    e = np.empty(3)
+    for i in range(3):
+        e[i] = (cfg[C_FLOOR] - s3) * uu[i]
+    bounded = cfg[C_BOUNDED] != 0.0
+    limit = gain * cfg[C_NU]
+    kappa = cfg[C_KAPPA]
+    ai, ao = gain * cfg[C_ATI], gain * cfg[C_ATO]
+    if bounded and not gain > 0.0:
+        return
+    _copy_if_new(W[n - 2], newW[n - 2], changed, n - 2)
+    input_layer(W[n - 2], W[n - 1], n - 2, Z, DZ, vv, e, ai, 0.0, bounded, limit,
+                norms[n - 2], kappa, newW[n - 2], True, D)
+    _copy_if_new(W[n - 1], newW[n - 1], changed, n - 1)
+    output_layer(W[n - 1], n - 1, Z, U, DZ, vv, e, ao, 0.0, bounded, limit, norms[n - 1],
+                 kappa, newW[n - 1], True, D)
+
+
+@_jit
+def _norm(a):
+    """Return the Frobenius norm of a 3-D array."""
+    sq = 0.0
+    for k in range(a.shape[0]):
+        for i in range(a.shape[1]):
+            for j in range(a.shape[2]):
+                sq += a[k, i, j] * a[k, i, j]
+    return math.sqrt(sq)
+
+
+@_jit
+def _inputs_ok(inp, dt, t, kp):
+    """Return whether the input gate passes: finite inputs, t and k_p, dt > 0."""
+    total = 0.0
+    for i in range(inp.shape[0]):
+        total += inp[i]
+    return (math.isfinite(total) and math.isfinite(t) and math.isfinite(kp)
+            and math.isfinite(dt) and dt > 0.0)
+
+
+@_jit
+def _command_guard(qcmd, cfg, info):
+    """Apply the pipeline's command guards and velocity scaling to qcmd; False: ERROR."""
+    m = qcmd.shape[0]
+    sq = 0.0
+    big = 0.0
+    for k in range(m):
+        sq += qcmd[k] * qcmd[k]
+        big = max(big, abs(qcmd[k]))
+    cmd_norm = math.sqrt(sq)
+    if not math.isfinite(cmd_norm) or cmd_norm > cfg[C_CMDMAX]:
+        return False
+    ratio = big / cfg[C_VMAX]                             # safety.scale_to_velocity_limit
+    info[I_SCALED] = 0.0
+    if ratio > 1.0:
+        for k in range(m):
+            qcmd[k] = qcmd[k] / ratio
+        info[I_SCALED] = 1.0
+    return True
+
+
+@_jit
+def oracle_step(inp, J, dt, t, kp, cfg, qcmd, dx, pots, info):
+    """
+    Run A0's step (resolved rate qdot = J^+ (xdot_d - k_p dx) with the true J).
+
+    pipeline.StepPipeline.step with the default command hook: input gate,
+    the damped pseudo-inverse (:func:`pinv_p3`), the command and its
+    guards; inp = (q, qdot, x, x_d, xdot_d) concatenated, kp the step's
+    k_p (the pipeline's ramp); writes qcmd, dx, pots[0] = |dx|^2 / 2 and
+    info; info[I_CODE] FALLBACK: run numpy.
+    """
+    info[I_CODE] = FALLBACK
+    p, m = J.shape[0], J.shape[1]
+    P, sv = np.empty((m, 3)), np.empty(3)
+    if not _inputs_ok(inp, dt, t, kp):
+        return
+    total = 0.0
+    for i in range(p):
+        for k in range(m):
+            total += J[i, k]
+    if not math.isfinite(total):
+        return
+    o = 2 * m
+    pot = 0.0
+    for i in range(p):
+        dx[i] = inp[o + i] - inp[o + p + i]
+        pot += dx[i] * dx[i]
+    pots[0] = 0.5 * pot
+    damped = pinv_p3(J, cfg[C_SIGTHR], cfg[C_LMAX], P, sv)
+    if damped < 0:
+        return
+    for k in range(m):
+        acc = 0.0
+        for i in range(p):
+            acc += P[k, i] * (inp[o + 2 * p + i] - kp * dx[i])
+        qcmd[k] = acc
+    if not _command_guard(qcmd, cfg, info):
+        return
+    info[I_S1], info[I_S2], info[I_S3] = sv[0], sv[1], sv[2]
+    info[I_DAMPED] = float(damped)
+    info[I_LEARNED] = 0.0
+    info[I_CODE] = DONE
+
+
+@_jit
+def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e_hat,
+              x_hat_new, pots, newW, newWo, info):
+    r"""
+    Run one step of the deep controller (controller.DeepJacobianController in the pipeline).
+
+    In the pipeline's order (kp: the step's k_p, from the pipeline's ramp):
+    input gate and weight-norm guard, forward pass and J_hat (eq0000),
+    damped pseudo-inverse, control law eq16 / eq16a, command guards and
+    velocity scaling, observers eq1 / eq1a,
+    then (``learning``) the update laws eq9, eq10, eq25, eq261 from the same
+    pre-update weights with the learning error limit, the weight step
+    (Euler, or bounded eqB2-eqB4) and eqP1, and the new weights' norm guard.
+    inp = (q, qdot, x, x_d, xdot_d) concatenated; W, Wo the weights and
+    norms their norms (W then Wo order); outputs qcmd (m,), J (p, m), dx
+    (p,), e_hat, x_hat_new (L, p), pots (L + 1,), newW / newWo (the new
+    weights where the flag is 1; unchanged arrays are not written) and info
+    (then the new norms and the flags).  info[I_CODE] FALLBACK: the
+    pipeline would ERROR (or the closed form hands over): nothing is
+    usable, run the numpy step.
+    """
+    info[I_CODE] = FALLBACK
+    n, L = len(W), len(Wo)
+    m = qcmd.shape[0]
+    p = dx.shape[0]
+    new_norms = info[INFO_SIZE:INFO_SIZE + n + L]
+    changed = info[INFO_SIZE + n + L:INFO_SIZE + 2 * (n + L)]
+    h = m                                 # scratch: forward pass, update terms, errors
+    for ll in range(n - 1):
+        h = max(h, W[ll].shape[1])
+    Z, U, DZ = np.zeros((n, m, h)), np.zeros((n, m, h)), np.zeros((n, m, h))
+    D, cols, P, sv = np.empty((m, h)), np.empty((m, p)), np.empty((m, 3)), np.empty(3)
+    E, S, Eh = np.empty(p), np.empty(p), np.empty((L, p))
+    for i in range(n + L):
+        if not norms[i] <= cfg[C_WMAX]:
+            return
+    if not _inputs_ok(inp, dt, t, kp):
+        return
+    q = inp[0:m]
+    qdot = inp[m:2 * m]
+    x = inp[2 * m:2 * m + p]
+    o = 2 * m + p
+    for i in range(p):
+        dx[i] = x[i] - inp[o + i]
+    dt_learn = dt if dt <= cfg[C_DTMAX] else cfg[C_DTMAX]
+
+    # estimate J_hat (eq0000), then eq16 / eq16a on its damped pseudo-inverse
+    forward(W, q, cfg[C_TANH] != 0.0, Z, U, DZ, cols)
+    total = 0.0
+    for i in range(p):
+        row = 0.0
+        for k in range(m):
+            J[i, k] = cols[k, i]
+            row += cols[k, i]
+        total += row
+    if not math.isfinite(total):
+        return
+    damped = pinv_p3(J, cfg[C_SIGTHR], cfg[C_LMAX], P, sv)
+    if damped < 0:
+        return
+    p_track = error_terms(dx, cfg, E, S)
+    ks = cfg[C_KS]
+    o = 2 * m + 2 * p
+    for k in range(m):
+        v0 = inp[o] - ks * S[0]
+        v1 = inp[o + 1] - ks * S[1]
+        v2 = inp[o + 2] - ks * S[2]
+        qcmd[k] = (P[k, 0] * v0 + P[k, 1] * v1 + P[k, 2] * v2
+                   - kp * (J[0, k] * E[0] + J[1, k] * E[1] + J[2, k] * E[2]))
+    if not _command_guard(qcmd, cfg, info):
+        return
+
+    # observers (eq1 / eq1a), then the laws from the same pre-update weights
+    observers(Wo, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, Eh, pots)
+    pots[L] = p_track
+    for i in range(n + L):
+        changed[i] = 0.0
+        new_norms[i] = norms[i]
+    info[I_LEARNED] = 0.0
+    if learning:
+        gain = dt_learn * cfg[C_ETA] / cfg[C_PERIOD]
+        lim = cfg[C_ELIM]
+        if lim > 0.0:                                             # learning_error_limit
+            for ll in range(L):
+                limit_error(Eh[ll], lim)
+            limit_error(E, lim)
+        bounded = cfg[C_BOUNDED] != 0.0
+        if gain > 0.0 or not bounded:
+            limit = gain * cfg[C_NU]
+            kappa = cfg[C_KAPPA]
+            if cfg[C_MODULES] != 0.0:
+                ai, ao = gain * cfg[C_AMI], gain * cfg[C_AMO]
+                for ll in range(L):
+                    if input_layer(W[ll], Wo[ll], ll, Z, DZ, qdot, Eh[ll], ai,
+                                   ai * cfg[C_BMI], bounded, limit, norms[ll], kappa,
+                                   newW[ll], False, D):
+                        changed[ll] = 1.0
+                    if output_layer(Wo[ll], ll + 1, Z, U, DZ, qdot, Eh[ll], ao,
+                                    ao * cfg[C_BMO], bounded, limit, norms[n + ll], kappa,
+                                    newWo[ll], False, D):
+                        changed[n + ll] = 1.0
+            ai, ao = gain * cfg[C_ATI], gain * cfg[C_ATO]
+            if input_layer(W[n - 2], W[n - 1], n - 2, Z, DZ, qdot, E, ai, ai * cfg[C_BTI],
+                           bounded, limit, norms[n - 2], kappa, newW[n - 2], False, D):
+                changed[n - 2] = 1.0
+            if output_layer(W[n - 1], n - 1, Z, U, DZ, qdot, E, ao, ao * cfg[C_BTO],
+                            bounded, limit, norms[n - 1], kappa, newW[n - 1], False, D):
+                changed[n - 1] = 1.0
+        floor = cfg[C_FLOOR]
+        if floor > 0.0 and sv[2] < floor:                                # eqP1
+            if m != 3:
+                return
+            raise_sigma_min(W, Z, U, DZ, J, sv[2], gain, cfg, norms, newW, changed, D)
+        for i in range(n):
+            if changed[i] != 0.0:
+                new_norms[i] = _norm(newW[i])
+        for ll in range(L):
+            if changed[n + ll] != 0.0:
+                new_norms[n + ll] = _norm(newWo[ll])
+        for i in range(n + L):
+            if not new_norms[i] <= cfg[C_WMAX]:       # non-finite or over the limit
+                return
+        info[I_LEARNED] = 1.0
+    info[I_S1], info[I_S2], info[I_S3] = sv[0], sv[1], sv[2]
+    info[I_DAMPED] = float(damped)
+    info[I_CODE] = DONE
