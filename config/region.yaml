@@ -35,6 +35,7 @@ dlc_controller:
     kp_final: 10.0
     kp_ramp_duration: 20.0
     kp_ramp_start_time: 0.0
+    kp_before_ramp: final          # k_p before the ramp starts (the approach, not in the paper)
     ks: 0.001
     ksl: 0.001
     region_bound: 0.001

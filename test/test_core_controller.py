@@ -228,12 +228,16 @@ def test_reset_with_bad_x_is_not_applied_and_next_step_resets():
     assert np.max(np.abs(res.estimated_errors)) < 1e-3   # reset to this x, not X (1 cm)
 
 
-def test_kp_ramp_starts_at_kp_ramp_start_time():
-    """k_p = k_0 until kp_ramp_start_time, then the Section 4 cubic over kp_ramp_duration."""
-    cfg = ControllerConfig(kp_ramp_start_time=15.0, kp_ramp_duration=20.0)
+@pytest.mark.parametrize('before', ['final', 'initial'])
+def test_kp_ramp_starts_at_kp_ramp_start_time(before):
+    """k_p = kp_before_ramp until kp_ramp_start_time, then the Section 4 cubic from k_0."""
+    cfg = ControllerConfig(kp_ramp_start_time=15.0, kp_ramp_duration=20.0,
+                           kp_before_ramp=before)
     ctrl = DeepJacobianController(cfg)
     ctrl.reset(X)
-    assert ctrl.step(**_args(t=10.0)).kp == pytest.approx(cfg.kp_initial)
+    held = cfg.kp_final if before == 'final' else cfg.kp_initial
+    assert ctrl.step(**_args(t=10.0)).kp == pytest.approx(held)
+    assert ctrl.step(**_args(t=15.0)).kp == pytest.approx(cfg.kp_initial)
     assert ctrl.step(**_args(t=25.0)).kp == pytest.approx(0.5 * (cfg.kp_initial + cfg.kp_final))
     assert ctrl.step(**_args(t=35.0)).kp == pytest.approx(cfg.kp_final)
     plan_clock = DeepJacobianController(ControllerConfig(kp_ramp_duration=20.0))

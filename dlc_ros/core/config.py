@@ -28,6 +28,7 @@ VARIANTS = ('region', 'tracking')
 ETA_MODES = ('per_step', 'per_second')
 #: Values of ``core_kernel`` (dlc_ros.core.compiled_step).
 CORE_KERNELS = ('auto', 'numpy', 'numba')
+KP_BEFORE_RAMP = ('final', 'initial')
 
 
 class ConfigError(ValueError):
@@ -104,9 +105,13 @@ PARAMETER_SPECS = (
     _p('kp_ramp_duration', 'double', 20.0,
        'T of the cubic k_p ramp from kp_initial to kp_final, s', 1e-6, 1e6),
     _p('kp_ramp_start_time', 'double', 0.0,
-       'time on the trajectory clock at which the k_p ramp starts (k_p = kp_initial '
-       'before); experiment --kp-ramp-start lemniscate sets it to the lemniscate start, s',
-       0.0, 1e6),
+       'time on the trajectory clock at which the k_p ramp starts (k_p before it: '
+       'kp_before_ramp); experiment --kp-ramp-start lemniscate sets it to the lemniscate '
+       'start, s', 0.0, 1e6),
+    _p('kp_before_ramp', 'string', 'final',
+       'k_p = k_pl before kp_ramp_start_time (the moves to the first lap, which the paper '
+       'does not have): final (kp_final, the working gain) or initial (kp_initial)',
+       choices=KP_BEFORE_RAMP),
     _p('ks', 'double', 0.001, 'k_s of eq16/eq16a (saturation / sign term), m/s', 0.0, 10.0),
     _p('ksl', 'double', 0.001, 'k_sl of eq1/eq1a (observer saturation / sign term), m/s',
        0.0, 10.0),

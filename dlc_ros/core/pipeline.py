@@ -257,9 +257,18 @@ class StepPipeline:
 
     # ------------------------------------------------------------------ step
     def kp_at(self, t):
-        """Return k_p = k_pl at time t (s) on the trajectory clock (Section 4 ramp)."""
+        """
+        Return k_p = k_pl at time t (s) on the trajectory clock.
+
+        The Section 4 ramp from kp_ramp_start_time on; before it (the moves to
+        the first lap, which the paper does not have) the stated
+        ``kp_before_ramp`` gain: kp_final or kp_initial.
+        """
         c = self.config
-        return kp_ramp(t - c.kp_ramp_start_time, c.kp_initial, c.kp_final, c.kp_ramp_duration)
+        t_ramp = t - c.kp_ramp_start_time
+        if t_ramp < 0.0 and c.kp_before_ramp == 'final':
+            return c.kp_final
+        return kp_ramp(t_ramp, c.kp_initial, c.kp_final, c.kp_ramp_duration)
 
     def _norms(self, arrays):
         """Return the Frobenius norms (floats) of ``arrays``, cached per array object."""
