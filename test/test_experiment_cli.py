@@ -35,7 +35,7 @@ def test_session_spec_carries_the_lap_timing(tmp_path):
     args = argparse.Namespace(out=str(tmp_path), period=8.0, laps=2, no_learning=True,
                               mode='lockstep', config=None, condition='ideal',
                               kp_ramp_start='lemniscate', robot='ur5e')
-    assert experiment.build_parser().parse_args([]).kp_ramp_start == 'plan'
+    assert experiment.build_parser().parse_args([]).kp_ramp_start == 'lemniscate'
     plan = experiment.make_plan(8.0, 2)
     spec = experiment.session_spec(args, 'region', '/w.npz', plan, 2)
     ramp = [a for a in spec['controller_ros_args'] if a.startswith('kp_ramp_start_time:=')]

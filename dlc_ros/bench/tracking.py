@@ -29,10 +29,11 @@ Another arm than the UR5e runs the two lemniscate kinds with the paper's
 points moved by its ``experiment_offset`` (as ``experiment --robot``); the
 circle and the Lissajous figure are placed for the UR5e's workspace only.
 
-The k_p ramp clock (``kp_ramp_start``): ``plan`` (default) starts it with
-the trajectory (at home); ``lemniscate`` (the paper's t / T read on the
-clock of the shape) starts the ramp when the first lap starts
-(kp_ramp_start_time = shape start, k_p = k_0 before).
+The k_p ramp clock (``kp_ramp_start``): ``lemniscate`` (default; the
+paper's t / T read on the clock of the shape) starts the ramp when the
+first lap starts (kp_ramp_start_time = shape start; before it, on the moves
+the paper does not have, k_p = the config's kp_before_ramp, kp_final in the
+experiment's settings); ``plan`` starts it with the trajectory (at home).
 """
 
 import time
@@ -55,6 +56,8 @@ LISSAJOUS = dict(centre=(0.15, -0.45, 0.15), a=0.08, u=(0.8, 0.6, 0.0), b=0.05,
 #: Trajectory kinds of make_plan.
 KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
 KP_RAMP_STARTS = ('plan', 'lemniscate')
+#: The paper's reading (docs/gains.md: the k_p ramp clock).
+DEFAULT_KP_RAMP_START = 'lemniscate'
 
 
 def lissajous(t, period, laps, centre, a, u, b, v):
@@ -112,7 +115,8 @@ def make_plan(kind, home_x, laps=3, lap_period=None, offset=(0.0, 0.0, 0.0)):
 
 
 def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
-            condition='ideal', seed=0, kp_ramp_start='plan', prior=None, robot='ur5e'):
+            condition='ideal', seed=0, kp_ramp_start=DEFAULT_KP_RAMP_START, prior=None,
+            robot='ur5e'):
     """
     Run controller ``name`` on trajectory ``kind``; return a dict of figures.
 
@@ -208,7 +212,7 @@ def _matched_step(ctrl, matcher, t, q, qdot, plan, i, dt):
 
 
 def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=False,
-        log=print, deep_overrides=None, kp_ramp_start='plan', robot='ur5e'):
+        log=print, deep_overrides=None, kp_ramp_start=DEFAULT_KP_RAMP_START, robot='ur5e'):
     """Run every controller on every trajectory; return a list of result dicts."""
     rows = []
     for kind in trajectories:

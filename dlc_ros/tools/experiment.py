@@ -22,14 +22,14 @@ DIR/summary.json and the printed table summarise all variants (the last
 lap, then RMS / max |dx| and the share within 1.1 b of every lap).
 
 k_p ramp clock (``--kp-ramp-start``, region control only; tracking control
-has k_p = 10 fixed): ``plan`` (default) starts the ramp with the trajectory
-at home, so k_p is 8.4 when the lemniscate starts (T = 20 s); ``lemniscate``
-is the paper's t/T read on the lemniscate clock (the controller's
-kp_ramp_start_time = Plan.shape_start): k_p = k_0 = 0.01 through the 15 s of
-moves before the first lap.  The paper has no moves under the controller
-before its lap; here k_p = 0.01 lets the error grow to 40-70 mm on the way
-and the region error then trips the command guard (docs/gains.md), so the
-paper's reading is not the default.
+has k_p = 10 fixed): ``lemniscate`` (default) is the paper's t/T read on
+the lemniscate clock (the controller's kp_ramp_start_time =
+Plan.shape_start): k_p = k_0 = 0.01 when the first lap starts, k_T = 10
+after T.  The paper has no moves under the controller before its lap; on
+the 15 s of moves here k_p is the controller's ``kp_before_ramp``, kp_final
+in config/region.yaml (held at k_0 instead, the error grew to 40-70 mm on the
+way and region control lost the arm; docs/gains.md).  ``plan`` starts the
+ramp with the trajectory at home, so k_p is 8.4 when the lemniscate starts.
 
 ``--robot`` (default ``ur5e``, the paper's arm) picks the robot description
 (dlc_ros.robots): the simulator and the controller get
@@ -232,9 +232,9 @@ def build_parser():
                         'the two-host set-up of scripts/two_hosts.sh')
     p.add_argument('--config', metavar='YAML', help='extra controller params file applied '
                    'after config/experiment_<variant>.yaml')
-    p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='plan',
-                   help='k_p ramp clock: plan (starts with the trajectory at home; default) or '
-                        'lemniscate (starts with the first lap, the paper\'s t/T)')
+    p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='lemniscate',
+                   help='k_p ramp clock: lemniscate (starts with the first lap, the paper\'s '
+                        't/T; default) or plan (starts with the trajectory at home)')
     p.add_argument('--robot', choices=robots.ROBOTS, default=robots.DEFAULT_ROBOT,
                    help='robot description (default ur5e, the paper\'s arm)')
     return p
