@@ -14,7 +14,10 @@ The compile (or the load of numba's on-disk cache) happens when the kernel is
 chosen, i.e. in the controller's constructor (:meth:`Kernel.warm_up`), never
 on a control step: every array handed to the kernel has the types of the
 warm-up call (float64, C order, writeable), copies are made where an input
-is not.  A step the kernel cannot finish as the pipeline would (an ERROR, a
+is not.  The Python around the call is most of a compiled step's time, so
+it is kept short: the inputs are checked and packed by one concatenation
+(:meth:`Kernel.inputs`; whatever step_inputs would reshape goes to numpy).
+A step the kernel cannot finish as the pipeline would (an ERROR, a
 latched fault, the closed-form pseudo-inverse handing over to the SVD, eqP1
 with m > 3) comes back as None from :meth:`Kernel.step`, having committed
 nothing, and the pipeline runs the numpy step instead, so every error
@@ -29,7 +32,6 @@ import numpy as np
 from dlc_ros.contract import Level
 from dlc_ros.core.config import ConfigError, ControllerConfig, CORE_KERNELS
 from dlc_ros.core.pipeline import StepResult
-from dlc_ros.core.safety import step_inputs
 
 
 def numba_problem():
@@ -115,6 +117,8 @@ def _kernel_array(a):
 def _reason(ctrl, dt, s3, damped, scaled):
     """Return the WARN reasons of a good step, as pipeline.StepPipeline.step words them."""
     c = ctrl.config
+    if not (damped or scaled or dt > c.max_step_dt):
+        return ''
     reasons = []
     if dt > c.max_step_dt:
         reasons.append(f'dt = {dt:.4g} s clamped to max_step_dt = {c.max_step_dt}')
@@ -134,6 +138,7 @@ class Kernel:
         self.k = kernels
         self.ctrl = ctrl
         self.m, self.p = ctrl.num_joints, ctrl.task_dim
+        self._inp_shape = (2 * self.m + 3 * self.p,)
         self.info = np.zeros(self.info_size())
         self._cfg_of, self._cfg = None, None
         #: Steps asked of the kernel, and those it handed back to the numpy step.
@@ -158,14 +163,23 @@ class Kernel:
         raise NotImplementedError
 
     def inputs(self, q, qdot, x, x_d, xdot_d, dt, t):
-        """Return (inp, q, dt, t, kp) for the kernel, or None: bad shape or type."""
+        """
+        Return (inp, dt, t, kp) for the kernel, or None: not what step_inputs takes as is.
+
+        inp = (q, qdot, x, x_d, xdot_d) as one new float64 array: the shapes
+        step_inputs accepts unchanged ((m,), (p,) sequences); anything it
+        would reshape or refuse goes to the numpy step.
+        """
+        m, p = self.m, self.p
         try:
-            q, qdot, x, x_d, xdot_d, dt, t = step_inputs(self.m, self.p, q, qdot, x, x_d,
-                                                         xdot_d, dt, t)
+            inp = np.concatenate((q, qdot, x, x_d, xdot_d), dtype=np.float64)
+            if (inp.shape != self._inp_shape or len(q) != m or len(qdot) != m
+                    or len(x) != p or len(x_d) != p):
+                return None
+            dt, t = float(dt), float(t)
         except (TypeError, ValueError):
             return None
-        kp = self.ctrl.kp_at(t) if math.isfinite(t) else math.nan
-        return np.concatenate((q, qdot, x, x_d, xdot_d)), q, dt, t, kp
+        return inp, dt, t, self.ctrl.kp_at(t) if math.isfinite(t) else math.nan
 
 
 class OracleKernel(Kernel):
@@ -173,6 +187,7 @@ class OracleKernel(Kernel):
 
     def warm_up(self):
         """Call oracle_step once on a zero state."""
+        self._J_shape = (self.p, self.m)
         m, p = self.m, self.p
         self.k.oracle_step(np.zeros(2 * m + 3 * p), np.eye(p, m), 0.002, 0.0, 1.0, self.cfg(),
                            np.zeros(m), np.zeros(p), np.zeros(1), self.info)
@@ -188,9 +203,16 @@ class OracleKernel(Kernel):
         if args is None:
             self.fallbacks += 1
             return None
-        inp, q, dt, t, kp = args
-        J = ctrl.jacobian(q)
-        J = _kernel_array(J)
+        inp, dt, t, kp = args
+        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.m,):
+            q = inp[:self.m].copy()       # what step_inputs would have made of it
+        # KnownJacobianController.jacobian, its conversions only where needed
+        J = ctrl.jacobian_fn(q)
+        if type(J) is not np.ndarray or J.dtype != np.float64 or J.shape != self._J_shape:
+            J = np.asarray(J, dtype=float).reshape(self._J_shape)
+        flags = J.flags
+        if not (flags.c_contiguous and flags.writeable):
+            J = np.array(J, order='C')
         qcmd, dx, pots, info = np.empty(self.m), np.empty(self.p), np.empty(1), self.info
         self.k.oracle_step(inp, J, dt, t, kp, self.cfg(), qcmd, dx, pots, info)
         code, s1, _, s3, damped, scaled, _ = info.tolist()
@@ -200,7 +222,7 @@ class OracleKernel(Kernel):
         reason = _reason(ctrl, dt, s3, damped, scaled)
         return StepResult(qcmd, True, Level.WARN if reason else Level.OK, reason, J, dx,
                           ctrl._no_errors, kp, pots, s1 / s3 if s3 > 0.0 else math.inf,
-                          bool(damped), bool(scaled), np.array(ctrl._norms([])), False)
+                          bool(damped), bool(scaled), np.zeros(0), False)
 
 
 class DeepKernel(Kernel):
@@ -211,6 +233,8 @@ class DeepKernel(Kernel):
         net = ctrl.network
         self.n, self.L = net.num_layers, net.num_modules
         self._checked = ()
+        # what the last committed step left: (its arrays, W, Wo, their norms), x_hat
+        self._last, self._x_hat = None, None
         super().__init__(ctrl)
 
     def info_size(self):
@@ -261,11 +285,18 @@ class DeepKernel(Kernel):
         if args is None:
             self.fallbacks += 1
             return None
-        inp, q, dt, t, kp = args
+        inp, dt, t, kp = args
         params = ctrl.parameters()
-        norms = np.array(ctrl._norms(params))
-        W, Wo, own = self._weights(params)
-        x_hat = _kernel_array(ctrl.x_hat)
+        last = self._last
+        if last is not None and all(map(_same, params, last[0])):
+            W, Wo, own = last[1], last[2], True   # the arrays this kernel committed
+            norms = np.array(last[3])
+        else:
+            norms = np.array(ctrl._norms(params))
+            W, Wo, own = self._weights(params)
+        x_hat = ctrl.x_hat
+        if x_hat is not self._x_hat:
+            x_hat = _kernel_array(x_hat)
         qcmd, J, dx, e_hat, x_hat_new, pots, newW, newWo = self._call(
             inp, dt, t, kp, bool(ctrl.learning_enabled), W, Wo, norms, x_hat)
         info = self.info.tolist()
@@ -278,10 +309,13 @@ class DeepKernel(Kernel):
             new = [a if ch else old
                    for a, old, ch in zip(newW + newWo, params, info[o + N:])]
             ctrl.set_parameters(new)
-            ctrl._norm_arrays, ctrl._norm_values = tuple(new), info[o:o + N]
+            new_norms = info[o:o + N]
+            ctrl._norm_arrays, ctrl._norm_values = tuple(new), new_norms
             if own:                   # the new arrays are the kernel's or checked ones
-                self._checked = tuple(new)
-        ctrl.x_hat = x_hat_new
+                self._checked = ctrl._norm_arrays
+                self._last = (self._checked, tuple(new[:self.n]), tuple(new[self.n:]),
+                              new_norms)
+        ctrl.x_hat = self._x_hat = x_hat_new
         reason = _reason(ctrl, dt, s3, damped, scaled)
         return StepResult(qcmd, True, Level.WARN if reason else Level.OK, reason, J, dx,
                           e_hat, kp, pots, s1 / s3 if s3 > 0.0 else math.inf, bool(damped),

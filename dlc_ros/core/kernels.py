@@ -79,6 +79,23 @@ _KAPPA_MAX = 1e6
 
 
 @_jit
+def _dot(a, b, n):
+    """Return sum_j a[j] b[j] over j < n in four interleaved partial sums (no FP chain)."""
+    s0 = s1 = s2 = s3 = 0.0
+    j = 0
+    while j + 4 <= n:
+        s0 += a[j] * b[j]
+        s1 += a[j + 1] * b[j + 1]
+        s2 += a[j + 2] * b[j + 2]
+        s3 += a[j + 3] * b[j + 3]
+        j += 4
+    while j < n:
+        s0 += a[j] * b[j]
+        j += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@_jit
 def forward(W, q, tanh_act, Z, U, DZ, cols):
     """
     Evaluate every column network at q (eq000, eq0000): network.ColumnNetworks.forward.
@@ -97,10 +114,9 @@ def forward(W, q, tanh_act, Z, U, DZ, cols):
         Wl = W[ll - 1]
         h, h_in = Wl.shape[1], Wl.shape[2]
         for k in range(m):
+            z_prev = Z[ll - 1, k]
             for i in range(h):
-                acc = 0.0
-                for j in range(h_in):
-                    acc += Wl[k, i, j] * Z[ll - 1, k, j]
+                acc = _dot(Wl[k, i], z_prev, h_in)
                 U[ll, k, i] = acc
                 if tanh_act:
                     z = math.tanh(acc)
@@ -112,11 +128,9 @@ def forward(W, q, tanh_act, Z, U, DZ, cols):
     Wn = W[n - 1]
     p, h_in = Wn.shape[1], Wn.shape[2]
     for k in range(m):
+        z_prev = Z[n - 1, k]
         for i in range(p):
-            acc = 0.0
-            for j in range(h_in):
-                acc += Wn[k, i, j] * Z[n - 1, k, j]
-            cols[k, i] = acc
+            cols[k, i] = _dot(Wn[k, i], z_prev, h_in)
 
 
 @_jit
@@ -316,10 +330,7 @@ def observers(Wo, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, E_hat, pots)
         for i in range(p):
             vel = 0.0
             for k in range(m):
-                acc = 0.0
-                for j in range(h):
-                    acc += Wl[k, i, j] * Z[ll + 1, k, j]
-                vel += qdot[k] * acc
+                vel += qdot[k] * _dot(Wl[k, i], Z[ll + 1, k], h)
             v = x[i] - x_hat[ll, i]
             v -= dt * vel
             r[ll, i] = v
@@ -433,15 +444,16 @@ def input_layer(W, W_out, z_index, Z, DZ, qdot, e, c_grad, c_leak, bounded, limi
     else:
         lam = 1.0 - c_leak * e_norm
     for k in range(m):
+        z = Z[z_index, k]
         for i in range(h):
             d = D[k, i]
-            for j in range(h_in):
-                w = W[k, i, j]
-                v = w * lam + d * Z[z_index, k, j]
-                if acc:
-                    out[k, i, j] += v - w
-                else:
-                    out[k, i, j] = v
+            w, o = W[k, i], out[k, i]
+            if acc:
+                for j in range(h_in):
+                    o[j] += (w[j] * lam + d * z[j]) - w[j]
+            else:
+                for j in range(h_in):
+                    o[j] = w[j] * lam + d * z[j]
     return True
 
 
@@ -487,15 +499,16 @@ def output_layer(W_out, z_index, Z, U, DZ, qdot, e, c_grad, c_leak, bounded, lim
         lam = 1.0 - c_leak * e_norm
         scale = c_grad
     for k in range(m):
+        dk = D[k]
         for i in range(p):
             coef = scale * e[i]
-            for j in range(h):
-                w = W_out[k, i, j]
-                v = w * lam + coef * D[k, j]
-                if acc:
-                    out[k, i, j] += v - w
-                else:
-                    out[k, i, j] = v
+            w, o = W_out[k, i], out[k, i]
+            if acc:
+                for j in range(h):
+                    o[j] += (w[j] * lam + coef * dk[j]) - w[j]
+            else:
+                for j in range(h):
+                    o[j] = w[j] * lam + coef * dk[j]
     return True
 
 
@@ -588,13 +601,9 @@ def raise_sigma_min(W, Z, U, DZ, J, s3, gain, cfg, norms, newW, changed, D):
 
 @_jit
 def _norm(a):
-    """Return the Frobenius norm of a 3-D array."""
-    sq = 0.0
-    for k in range(a.shape[0]):
-        for i in range(a.shape[1]):
-            for j in range(a.shape[2]):
-                sq += a[k, i, j] * a[k, i, j]
-    return math.sqrt(sq)
+    """Return the Frobenius norm of a 3-D (C-order) array."""
+    flat = a.ravel()
+    return math.sqrt(_dot(flat, flat, flat.shape[0]))
 
 
 @_jit
