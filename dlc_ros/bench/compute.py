@@ -15,11 +15,16 @@ Both core kernels (``core_kernel``, dlc_ros.core.compiled_step) are timed in
 the same run: a numpy controller and, where the controller has a compiled
 step and numba imports, a numba one, each on its own plant, stepped
 alternately in one loop (who goes first alternates), so both see the same
-load; ``ratio`` is numba / numpy of the medians.  The deep controller is
+load; ``ratio`` is numba / numpy of the medians.  The objects alive after
+building the controllers are frozen out of the garbage collector's reach
+(gc.freeze), as the nodes do before they spin (dlc_ros.ros.spin): without it
+a full collection of numba's and the controllers' objects lands in some
+timed steps (a few ms).  The deep controller is
 also timed by dlc_ros.bench.core_step (the core's own micro-benchmark,
 teacher plant).
 """
 
+import gc
 import os
 import time
 
@@ -87,10 +92,15 @@ def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print, robot='ur
         lane = _Lane(name, 'auto' if kernel == 'numba' else kernel, arm, log, robot)
         if lane.kernel == kernel:
             lanes.append(lane)
-    for i in range(warmup + steps):
-        order = lanes if i % 2 == 0 else lanes[::-1]
-        for lane in order:
-            lane.step(i * dt, dt, i >= warmup)
+    gc.collect()                      # as the nodes do before spinning (ros/spin.py)
+    gc.freeze()
+    try:
+        for i in range(warmup + steps):
+            order = lanes if i % 2 == 0 else lanes[::-1]
+            for lane in order:
+                lane.step(i * dt, dt, i >= warmup)
+    finally:
+        gc.unfreeze()
     return {lane.kernel: lane.figures() for lane in lanes}
 
 

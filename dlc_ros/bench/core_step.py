@@ -69,7 +69,8 @@ def run(steps=5000, seed=0, variant='region', warmup=200, dt=0.002, kernel='auto
         ref[i] = (time.perf_counter_ns() - t0) * 1e-3
     return dict(median_us=float(np.median(times)), p99_us=float(np.percentile(times, 99)),
                 mean_us=float(np.mean(times)), max_us=float(np.max(times)),
-                cpu_median_us=float(np.median(cpu)), steps=int(steps), kernel=ctrl.core_kernel,
+                cpu_median_us=float(np.median(cpu)), cpu_p99_us=float(np.percentile(cpu, 99)),
+                steps=int(steps), kernel=ctrl.core_kernel,
                 variant=variant, network='3-' + '-'.join(map(str, cfg.hidden_sizes)) + '-3',
                 final_error_mm=float(np.linalg.norm(x - x_d) * 1e3),
                 ref_svd_us=float(np.median(ref)))

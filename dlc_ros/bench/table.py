@@ -41,17 +41,17 @@ def core_table(core):
         a, b = figs.get('numpy'), figs.get('numba')
         ratio = b['median_us'] / a['median_us'] if a and b else None
         return [f[k] if f else None for f in (a, b) for k in ('median_us', 'p99_us')] + [
-            ratio, a.get('cpu_median_us') if a else None,
-            b.get('cpu_median_us') if b else None]
+            ratio] + [f.get(k) if f else None for f in (a, b)
+                      for k in ('cpu_median_us', 'cpu_p99_us')]
 
     rows = [[name] + cells(figs) for name, figs in core['controllers'].items()]
     step = core.get('core_step')
     if isinstance(step, dict):
         rows += [[f'core_step.run ({v})'] + cells(figs) for v, figs in step.items()]
     text = render(('controller step', 'numpy median us', 'numpy p99 us', 'numba median us',
-                   'numba p99 us', 'numba / numpy', 'numpy CPU median us',
-                   'numba CPU median us'), rows,
-                  ('s', '.1f', '.1f', '.1f', '.1f', '.3f', '.1f', '.1f'))
+                   'numba p99 us', 'numba / numpy', 'numpy CPU median / p99 us', '',
+                   'numba CPU median / p99 us', ''), rows,
+                  ('s', '.1f', '.1f', '.1f', '.1f', '.3f', '.1f', '.1f', '.1f', '.1f'))
     if 'loadavg' in core:
         text += '\nload average (1, 5, 15 min) at the end: ' + ', '.join(
             f'{v:.2f}' for v in core['loadavg'])
