@@ -96,6 +96,25 @@ def _dot(a, b, n):
 
 
 @_jit
+def _matvec(A, z, n_out, n_in, out):
+    """Write out[i] = sum_j A[i, j] z[j] (i < n_out, j < n_in), four rows at a time."""
+    i = 0
+    while i + 4 <= n_out:             # four independent sums share each z[j]
+        s0 = s1 = s2 = s3 = 0.0
+        for j in range(n_in):
+            zj = z[j]
+            s0 += A[i, j] * zj
+            s1 += A[i + 1, j] * zj
+            s2 += A[i + 2, j] * zj
+            s3 += A[i + 3, j] * zj
+        out[i], out[i + 1], out[i + 2], out[i + 3] = s0, s1, s2, s3
+        i += 4
+    while i < n_out:
+        out[i] = _dot(A[i], z, n_in)
+        i += 1
+
+
+@_jit
 def forward(W, q, tanh_act, Z, U, DZ, cols):
     """
     Evaluate every column network at q (eq000, eq0000): network.ColumnNetworks.forward.
@@ -114,10 +133,9 @@ def forward(W, q, tanh_act, Z, U, DZ, cols):
         Wl = W[ll - 1]
         h, h_in = Wl.shape[1], Wl.shape[2]
         for k in range(m):
-            z_prev = Z[ll - 1, k]
+            _matvec(Wl[k], Z[ll - 1, k], h, h_in, U[ll, k])
             for i in range(h):
-                acc = _dot(Wl[k, i], z_prev, h_in)
-                U[ll, k, i] = acc
+                acc = U[ll, k, i]
                 if tanh_act:
                     z = math.tanh(acc)
                     DZ[ll, k, i] = 1.0 - z * z
@@ -128,9 +146,7 @@ def forward(W, q, tanh_act, Z, U, DZ, cols):
     Wn = W[n - 1]
     p, h_in = Wn.shape[1], Wn.shape[2]
     for k in range(m):
-        z_prev = Z[n - 1, k]
-        for i in range(p):
-            cols[k, i] = _dot(Wn[k, i], z_prev, h_in)
+        _matvec(Wn[k], Z[n - 1, k], p, h_in, cols[k])
 
 
 @_jit
