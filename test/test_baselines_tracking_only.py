@@ -60,3 +60,23 @@ def test_save_and_load_round_trip(tmp_path):
     a.save(tmp_path / 'w.npz')
     b.load(tmp_path / 'w.npz')
     np.testing.assert_array_equal(a.jacobian(Q0), b.jacobian(Q0))
+
+
+def test_sigma_floor_raises_the_smallest_singular_value_like_the_deep_controller():
+    """eqP1 in A5: with no error to learn from, only the barrier moves the weights, up in sigma."""
+    q, x = np.array([0.3, -1.2, 1.1]), np.array([0.1, -0.4, 0.3])
+    change = {}
+    for floor in (0.0, 10.0):                     # 10 m/rad: always below the floor
+        cfg = ControllerConfig(variant='tracking', jacobian_sigma_floor=floor, ks=0.0,
+                               ksl=0.0, kp_initial=10.0, kp_final=10.0)
+        ctrl = TrackingOnlyDeepController(cfg)
+        before = [w.copy() for w in ctrl.network.W]
+        sigma = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)[-1]
+        res = ctrl.step(q, np.zeros(3), x, x, np.zeros(3), 0.002, 1.0)
+        assert res.ok, res.reason
+        change[floor] = (np.linalg.svd(ctrl.jacobian(q), compute_uv=False)[-1] - sigma,
+                         [not np.array_equal(a, b) for a, b in zip(before, ctrl.network.W)])
+    assert change[0.0][0] == 0.0 and not any(change[0.0][1])   # zero error and qdot: no step
+    assert change[10.0][0] > 0.0
+    n = len(before)                               # only the tracking layers, as the deep one
+    assert change[10.0][1] == [False] * (n - 2) + [True, True]

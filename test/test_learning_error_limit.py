@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from dlc_ros.core.baselines.single_layer import SingleLayerController
 from dlc_ros.core.baselines.tracking_only import TrackingOnlyDeepController
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
@@ -18,7 +19,8 @@ def test_limit_error_scales_long_rows_only_and_keeps_directions():
     np.testing.assert_allclose(limit_error(np.array([0.0, 0.0, -0.2]), 0.05), [0, 0, -0.05])
 
 
-@pytest.mark.parametrize('cls', [DeepJacobianController, TrackingOnlyDeepController])
+@pytest.mark.parametrize('cls', [DeepJacobianController, TrackingOnlyDeepController,
+                                 SingleLayerController])
 def test_a_large_error_learns_like_the_limited_error_and_commands_with_the_whole_one(cls):
     # The observers see x, not x_d, so only the tracking error differs between the runs.
     q, qdot, x = np.array([0.1, -1.2, 1.1]), np.array([0.3, -0.2, 0.4]), np.array([0.1, 0.2, 0.3])

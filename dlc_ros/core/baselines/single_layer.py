@@ -32,6 +32,29 @@ so one step changes J_hat qdot by less than |Delta x| / kappa.  Why: with
 loop diverged (quick laps, seed 0: circle 94 mm, lemniscate 135 mm; with
 kappa = 10: 3.6 and 2.1 mm; ideal sensing 2.87 / 1.14 mm against 2.46 /
 0.82 mm plain).  ``normalisation`` kappa = 0 is the plain law.
+
+Large errors (``learning_error_limit`` l of the config, as the deep
+controller's; 0 = off): the law learns from
+:math:`\nabla P_l(\Delta x) = \Delta x \min(1, l / |\Delta x|)`
+(``update_laws.limit_error``), the gradient of the Huber potential
+:math:`P_l = |\Delta x|^2/2` for :math:`|\Delta x| \le l`,
+:math:`l|\Delta x| - l^2/2` beyond; the control law keeps the whole error.
+
+.. math::
+
+    \dot{\hat W}_k = L\, \nabla P_l(\Delta x)\, (\phi(q)\dot q_k)^T  \quad (eqH1)
+
+With :math:`V = P_l(\Delta x) + \sum_k \mathrm{tr}(\Delta W_k^T\Delta W_k)/(2L)`
+the Delta W terms cancel as above and
+:math:`\dot V = -k_p s|\hat J^T\Delta x|^2 - k_s s|\Delta x|_1 + \nabla P_l^T\epsilon`,
+s = min(1, l / |Delta x|) > 0: the same argument, the same equilibrium, a
+rate that no longer grows with the error.  Why: after the 0.15 m tool is
+grasped (the ``tool`` condition) Delta x jumps to 120-150 mm and the plain
+law, fed the whole error, drove J_hat to rank loss (quick circle, seed 0:
+sigma_min(J_hat) 0.28 -> 0.08 m/rad 0.25 s after the grasp, 0.000 at
+0.5 s); the command then sat at the velocity limit and the error grew to
+277 mm: last lap 188 mm (lemniscate 173 mm).  With l = 0.01 m: 2.4 mm
+(lemniscate 1.6 mm); docs/sensing.md.
 """
 
 import numpy as np
@@ -40,6 +63,7 @@ from dlc_ros.core import registry
 from dlc_ros.core.activations import get_activation
 from dlc_ros.core.control_law import control_command_rows
 from dlc_ros.core.pipeline import LEARNING, StepPipeline
+from dlc_ros.core.update_laws import limit_error
 
 
 @registry.register('single_layer', 'one linear-in-weights layer per column, Lyapunov update',
@@ -127,8 +151,9 @@ class SingleLayerController(StepPipeline):
                                     [(v > 0.0) - (v < 0.0) for v in dx], s.kp, self.config.ks)
 
     def learn(self, s):
-        """Return [W + dt L dx (phi qdot_k)^T / m] for every column k (normalised step)."""
-        rate = s.dx[None, :, None] * (s.qdot[:, None, None] * s.phi[None, None, :])
+        """Return [W + dt L grad P_l(dx) (phi qdot_k)^T / m] for every column k (eqH1)."""
+        e = limit_error(s.dx, self.config.learning_error_limit)     # eqH1 (0: dx)
+        rate = e[None, :, None] * (s.qdot[:, None, None] * s.phi[None, None, :])
         g = s.dt_learn * self.adaptation_gain
         m = 1.0 + self.normalisation * g * float(s.qdot @ s.qdot) * float(s.phi @ s.phi)
         return [self.W + (g / m) * rate]

@@ -25,7 +25,11 @@ Gains: alpha_tracking_input / beta_tracking_input for every layer below
 the output, alpha_tracking_output / beta_tracking_output for it, all
 scaled by eta as in the core (``eta_mode``) and integrated by the same
 ``weight_step`` (Euler or update_laws.bounded_array_step, eqB2-eqB4).
-Control law eq16 / eq16a.
+Control law eq16 / eq16a.  The deep controller's protections apply the
+same way (same settings): ``learning_error_limit``, ``learning_gain_limit``
+(eqB4) and the sigma floor ``jacobian_sigma_floor`` (eqP1, on the tracking
+layers W_{n-1}, W_n as in the deep controller;
+:meth:`TrackingOnlyDeepController._step_weights`).
 The estimated-error heads Wo stay in the network (so weights files of the
 deep controller load) but are unused.
 """
@@ -105,30 +109,63 @@ class TrackingOnlyDeepController(StepPipeline):
 
     def learn(self, s):
         """Return W_1..W_n after one weight step of the tracking-error laws (module doc)."""
-        c, net, cache, E, qdot = self.config, self.network, s.cache, s.E, s.qdot
-        E = limit_error(E, c.learning_error_limit)        # learning_error_limit (0: E)
+        c = self.config
+        E = limit_error(s.E, c.learning_error_limit)      # learning_error_limit (0: E)
+        gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
+        new = self._step_weights(s.cache, s.qdot, E, gain)
+        floor = c.jacobian_sigma_floor
+        if floor > 0.0 and s.sv[-1] < floor:                            # eqP1
+            U, S, Vt = np.linalg.svd(s.J)
+            pushed = self._step_weights(s.cache, Vt[-1], (floor - S[-1]) * U[:, -1], gain,
+                                        leakage=False, lower_layers=False)
+            n = self.network.num_layers
+            for i in (n - 2, n - 1):                   # the tracking layers, as the deep one
+                new[i] = new[i] + (pushed[i] - self.network.W[i])
+        return new
+
+    def _step_weights(self, cache, qdot, E, gain, leakage=True, lower_layers=True):
+        r"""
+        Return W_1..W_n after one step of the gradient of E^T J_hat(q) qdot in the W_l.
+
+        ``leakage`` False drops the alpha beta |E| W terms; ``lower_layers``
+        False leaves W_1..W_{n-2} as they are.  With E = the (limited)
+        tracking error term and qdot the measured joint velocity this is
+        A5's law (module doc).  With (u, sigma_min, v) the smallest singular
+        triple of J_hat(q), E = (sigma_f - sigma_min) u, qdot = v and no
+        leakage, its tracking layers W_{n-1}, W_n are the deep controller's
+        sigma floor (eqP1, controller.DeepJacobianController._raise_sigma_min,
+        applied while sigma_min < ``jacobian_sigma_floor`` sigma_f):
+        sigma_min = u^T J_hat v, so this is its gradient.  Why A5 gets it:
+        A5 is the deep network without the estimated-error modules, so deep
+        vs A5 must differ by the modules only, not by the protections
+        (docs/sensing.md: A5 under the camera condition).
+        """
+        c, net = self.config, self.network
         n = net.num_layers
         W = net.W
         e_norm = float(np.sqrt(np.dot(E, E)))
+        bo = c.beta_tracking_output if leakage else 0.0
+        bi = c.beta_tracking_input if leakage else 0.0
         # (alpha G, alpha beta |E|) of every layer: the rate is alpha G - alpha beta |E| W.
         laws = [None] * n
         laws[n - 1] = (output_layer_rate(W[n - 1], cache.z[n - 1], cache.dz[n - 1],
                                          cache.u[n - 1], qdot, E, c.alpha_tracking_output, 0.0),
-                       c.alpha_tracking_output * c.beta_tracking_output * e_norm)
-        leak = c.alpha_tracking_input * c.beta_tracking_input * e_norm
+                       c.alpha_tracking_output * bo * e_norm)
+        leak = c.alpha_tracking_input * bi * e_norm
         laws[n - 2] = (input_layer_rate(W[n - 2], W[n - 1], cache.z[n - 2], cache.dz[n - 1],
                                         qdot, E, c.alpha_tracking_input, 0.0), leak)
         delta = cache.dz[n - 1] * qdot[:, None] * np.matmul(E, W[n - 1])     # (m, h_{n-1})
-        for i in range(n - 3, -1, -1):                 # weight W[i] feeds u[i + 1]
+        for i in range(n - 3, -1, -1) if lower_layers else ():   # W[i] feeds u[i + 1]
             delta = cache.dz[i + 1] * np.einsum('kab,ka->kb', W[i + 1], delta)
             z_prev = cache.z[i]
             grad = (delta[:, :, None] * (z_prev[None, None, :] if z_prev.ndim == 1
                                          else z_prev[:, None, :]))
             laws[i] = (c.alpha_tracking_input * grad, leak)
-        gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
         if c.weight_step == 'bounded':                 # same weight_step as the deep controller
             alphas = [c.alpha_tracking_input] * (n - 1) + [c.alpha_tracking_output]
-            return [bounded_array_step(w, g, k, gain, c.weight_rate_limit,
+            return [w if law is None else
+                    bounded_array_step(w, law[0], law[1], gain, c.weight_rate_limit,
                                        c.learning_gain_limit, a, e_norm)
-                    for w, (g, k), a in zip(W, laws, alphas)]
-        return [w + gain * (g - k * w) for w, (g, k) in zip(W, laws)]
+                    for w, law, a in zip(W, laws, alphas)]
+        return [w if law is None else w + gain * (law[0] - law[1] * w)
+                for w, law in zip(W, laws)]
