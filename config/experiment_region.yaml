@@ -14,10 +14,16 @@
 #   Without kappa, alpha >= 64 diverges under camera sensing and alpha 1024 on the lemniscate
 #   approach.
 # - The same learning gains as tracking control (the rule ranks the tracking variant).
-# - region_error_limit xi_max = 0.1 m (eqR1, controller.py): the region error of eq17 is
-#   clipped per axis to +-0.1 m (reached at |dx_i| ~ 4.7 mm), so a few-cm error gives a
+# - region_error_limit xi_max = 0.03 m (eqR1, controller.py): the region error of eq17 is
+#   clipped per axis to +-0.03 m (reached at |dx_i| ~ 3.2 mm), so a few-cm error gives a
 #   bounded command instead of tripping command_norm_limit (the cubic dx^3 / b^2 gives
-#   100 rad/s at 3 cm). Inside 4.7 mm the law is the paper's.
+#   100 rad/s at 3 cm). Inside 3.2 mm the law is the paper's. Why 0.03 and not 0.1 (17 Dec,
+#   issue 14, docs/sensing.md): beyond the clip the region term is a constant push, a relay;
+#   at 0.1 it drove the joints to the velocity limit and, with a late pose (camera: 60 Hz,
+#   30 ms), the relay and the delay kept a 4-30 mm oscillation (quick lemniscate, seed 0:
+#   18.4 mm last lap) and lost the circle after a tool grasp; at 0.03 no cell of the quick
+#   condition grid fails (camera 1.80 / 2.30 mm, camera+tool 2.69 / 2.63 mm) and exact
+#   sensing is unchanged; 0.01-0.02 lose the fast circle's first lap under camera (34-40 mm).
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
 # - jacobian_sigma_floor 0.15 m/rad (eqP1, controller.py): below it the tracking layers also
@@ -37,4 +43,4 @@ dlc_controller:
     beta_tracking_output: 0.1
     learning_gain_limit: 0.16
     jacobian_sigma_floor: 0.15
-    region_error_limit: 0.1
+    region_error_limit: 0.03

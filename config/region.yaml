@@ -43,7 +43,7 @@ dlc_controller:
     sat_width: 0.001
     observer_sat_width: 0.001
     region_exponent: 2
-    region_error_limit: 0.0        # eqR1 off: the paper's eq17 (experiment_region.yaml: 0.1)
+    region_error_limit: 0.0        # eqR1 off: the paper's eq17 (experiment_region.yaml: 0.03)
     damping_sigma_threshold: 0.02
     damping_max: 0.02
     max_joint_velocity: 1.0

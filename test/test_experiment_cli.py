@@ -85,7 +85,7 @@ def test_experiment_configs_differ_from_the_paper_only_in_the_learning_settings(
     # docs/gains.md: alpha, beta, the eqB4 loop-gain limit; region also eqR1's limit;
     # tracking also limits the error its update laws see (docs/sensing.md: a tool grasped)
     gains = {'region': (4.0, 0.1), 'tracking': (4.0, 0.1)}
-    extra = {'region': {'learning_gain_limit': 0.16, 'region_error_limit': 0.1,
+    extra = {'region': {'learning_gain_limit': 0.16, 'region_error_limit': 0.03,
                         'jacobian_sigma_floor': 0.15},
              'tracking': {'learning_gain_limit': 0.16, 'learning_error_limit': 0.01,
                           'jacobian_sigma_floor': 0.15}}
