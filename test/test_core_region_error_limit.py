@@ -1,6 +1,7 @@
 """region_error_limit (eqR1): the region error is clipped per axis (control law, learning)."""
 
 import numpy as np
+import pytest
 
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.core.controller import DeepJacobianController
@@ -35,19 +36,29 @@ def test_large_region_errors_give_a_bounded_command():
     assert np.linalg.norm(free) > 50.0 > np.linalg.norm(limited)
 
 
-def test_sigma_floor_step_raises_the_smallest_singular_value():
-    """eqP1: with no error to learn from, only the barrier moves the weights, upwards in sigma."""
-    q = np.array([0.3, -1.2, 1.1])
+@pytest.mark.parametrize('joints', [3, 7])
+def test_sigma_floor_step_raises_the_smallest_singular_value(joints):
+    """
+    eqP1: with no error to learn from, only the barrier moves the weights, upwards in sigma.
+
+    The push follows sigma_min's own singular vectors, so sigma_min moves at first
+    order and the other singular values hardly do.  7 joints (a redundant arm): a
+    null-space direction of J_hat instead of sigma_min's right vector moves sigma_min
+    only at second order (1e-5 against 3e-4 for another singular value, measured).
+    """
+    q = np.array([0.3, -1.2, 1.1, 0.4, -0.6, 0.2, 0.9])[:joints]
     x = np.array([0.1, -0.4, 0.3])
-    sig = {}
+    change = {}
     for floor in (0.0, 10.0):                     # 10 m/rad: always below the floor
         cfg = ControllerConfig(variant='tracking', jacobian_sigma_floor=floor, ks=0.0,
                                ksl=0.0, kp_initial=10.0, kp_final=10.0)
-        ctrl = DeepJacobianController(cfg)
-        before = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)[-1]
+        ctrl = DeepJacobianController(cfg, num_joints=joints)
+        before = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)
         ctrl.reset(x)
-        res = ctrl.step(q, np.zeros(3), x, x, np.zeros(3), 0.002, 1.0)
+        res = ctrl.step(q, np.zeros(joints), x, x, np.zeros(3), 0.002, 1.0)
         assert res.ok, res.reason
-        sig[floor] = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)[-1] - before
-    assert sig[0.0] == 0.0                        # zero error, zero qdot: nothing learned
-    assert sig[10.0] > 0.0
+        change[floor] = np.linalg.svd(ctrl.jacobian(q), compute_uv=False) - before
+    assert np.all(change[0.0] == 0.0)             # zero error, zero qdot: nothing learned
+    moved = change[10.0]
+    assert moved[-1] > 0.0
+    assert moved[-1] > 10.0 * np.max(np.abs(moved[:-1])), moved

@@ -226,7 +226,9 @@ class DeepJacobianController(StepPipeline):
         smallest singular value to 0 within a few laps while the true one
         stays ~0.24 m/rad; the arm then stalls (docs/gains.md section 0.7).
         """
-        U, S, Vt = np.linalg.svd(s.J)
+        # thin SVD: with more joints than task axes (a 7-joint arm) the full Vt's last
+        # row is a null-space direction of J_hat, not sigma_min's right vector
+        U, S, Vt = np.linalg.svd(s.J, full_matrices=False)
         e = (floor - S[-1]) * U[:, -1]
         cached = getattr(self, '_no_leak', None)
         if cached is None or cached[0] is not self.config:   # replace() validates: once
