@@ -45,3 +45,22 @@ def test_grid_copies_seed_free_runs_and_resumes(monkeypatch, tmp_path):
     assert '| deep_tracking' in text and '2 [1-3]' in text
     compact = grid.compact_table(agg, ['deep_tracking'], ['circle'], ['ideal', 'camera'])
     assert 'camera (circ)' in compact and compact.rstrip().endswith('2 |')
+
+
+def test_grid_runs_every_job_on_the_requested_k_p_clock(monkeypatch):
+    """The benchmark's --kp-ramp-start reaches every run of the grid (ignored before)."""
+    clocks = []
+
+    def job(args):
+        clocks.append(args[-1])
+        return _fake(args)
+
+    monkeypatch.setattr(grid, '_job', job)
+    monkeypatch.setattr(grid, 'pretrained_weights', lambda *a, **k: None)
+    monkeypatch.setattr(grid.concurrent.futures, 'ProcessPoolExecutor',
+                        grid.concurrent.futures.ThreadPoolExecutor)
+    for clock in ('plan', 'lemniscate'):
+        clocks.clear()
+        grid.run(['deep_region'], ['circle'], ['camera'], range(2), log=lambda *_: None,
+                 kp_ramp_start=clock)
+        assert clocks == [clock, clock]

@@ -23,11 +23,11 @@ from dlc_ros.bench.table import render
 
 def _job(args):
     from dlc_ros.experiment_config import gains
-    name, kind, cond, seed, laps, lap_period, overrides = args
+    name, kind, cond, seed, laps, lap_period, overrides, clock = args
     region, tracking_config = configs(overrides)  # read now: the gains this run used
     row = tracking.run_one(name, kind, laps=laps, lap_period=lap_period,
                            log=lambda *_: None, deep_overrides=overrides, condition=cond,
-                           seed=seed)
+                           seed=seed, kp_ramp_start=clock)
     row['deep_gains'] = {'region': gains(region), 'tracking': gains(tracking_config),
                          'weight_step': tracking_config.weight_step,
                          'weight_rate_limit': tracking_config.weight_rate_limit}
@@ -46,14 +46,18 @@ def seed_free(name, cond):
 
 
 def run(controllers, trajectories, condition_names, seeds, laps=3, quick=False,
-        deep_overrides=None, workers=2, log=print, checkpoint=None):
+        deep_overrides=None, workers=2, log=print, checkpoint=None,
+        kp_ramp_start=tracking.DEFAULT_KP_RAMP_START):
     """
     Return the list of run dicts of the whole grid (seeds: an iterable of ints).
 
     Jobs run in the order of ``condition_names``.  A seed-free run (see
     :func:`seed_free`) runs once and its row is copied to the other seeds
     (``copied_from_seed``).  ``checkpoint``: a JSON-lines file every finished
-    row is appended to; rows already in it are not run again (resume).
+    row is appended to; rows already in it are not run again (resume; the key
+    does not hold the clock: use one checkpoint per ``kp_ramp_start``).
+    ``kp_ramp_start``: the k_p ramp clock of every run (bench.tracking; the
+    benchmark's ``--kp-ramp-start``, which the grid ignored before 17 Dec).
     """
     for name in condition_names:
         conditions.get(name)  # refuse an unknown condition before any work
@@ -71,7 +75,8 @@ def run(controllers, trajectories, condition_names, seeds, laps=3, quick=False,
                     if seed != seeds[0] and seed_free(name, cond):
                         copies.append(key)
                         continue
-                    jobs.append((name, kind, cond, seed, laps, period, deep_overrides))
+                    jobs.append((name, kind, cond, seed, laps, period, deep_overrides,
+                                 kp_ramp_start))
     done = _read_checkpoint(checkpoint)
     todo = [j for j in jobs if j[:4] not in done]
     log(f'{len(jobs)} runs ({len(todo)} to do, {len(copies)} seed-free copies) on '

@@ -262,7 +262,7 @@ def _condition_grid(args, out, overrides):
     controllers = args.controllers or list(NAMES)
     rows = grid.run(controllers, _kinds(args), names, range(args.seeds), laps=args.laps,
                     quick=args.quick, deep_overrides=overrides, workers=args.workers,
-                    log=_log, checkpoint=args.checkpoint)
+                    log=_log, checkpoint=args.checkpoint, kp_ramp_start=args.kp_ramp_start)
     agg = grid.aggregate(rows)
     out['deep_overrides'] = overrides
     out['conditions'] = {n: describe(get(n)) for n in names}
