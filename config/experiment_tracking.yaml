@@ -2,17 +2,19 @@
 # config/tracking.yaml (the paper's Section 4 settings), passed as a second --params-file:
 #   controller --ros-args --params-file config/tracking.yaml --params-file config/experiment_tracking.yaml
 # What differs from the paper, and why (docs/gains.md has the evidence and the commands):
-# - alpha_* = 4, beta_* = 0.1 (chosen 17 Dec by the admissibility rule of docs/gains.md: no
-#   diverged or lost run in the quick condition grid, every condition x lemniscate/circle x 3
-#   seeds, then the most accurate). alpha 4096 / beta 0.001 is more accurate with exact
+# - alpha_* = 4, beta_* = 0.1 (chosen 17 Dec and again in the 2nd session, by the
+#   admissibility rule of docs/gains.md: no diverged or lost run in the quick condition grid,
+#   every condition x lemniscate/circle x 3 seeds, then the smallest worst cell). alpha 4096 / beta 0.001 is more accurate with exact
 #   sensing (ROS experiment tracking 0.09 mm vs 1.6 mm) but lost the fast circle under the
 #   camera condition (2 of 3 seeds) and after a 0.15 m tool grasp (3 of 3): it is shipped as
 #   config/experiment_high_gain.yaml for exact sensing and a fixed tool (experiment --config).
-# - learning_gain_limit kappa = 0.16 (eqB4 of update_laws.bounded_step: each layer's alpha is
-#   divided by 1 + g alpha r / kappa, so the learning loop's gain per control step stays below
-#   kappa whatever the speed and the sensor's rate): a safety net at these gains, needed above.
-#   Without kappa, alpha >= 64 diverges under camera sensing and alpha 1024 on the lemniscate
-#   approach.
+# - learning_gain_limit kappa = 0 (the paper's alpha; eqB4 off), chosen 17 Dec (2nd session)
+#   on the quick condition grid at alpha 4 (docs/gains.md 0b): kappa = 0.16 cost the fast
+#   circle (ideal 7.95 vs 5.2 mm, camera+tool 22.6 vs 12.0 mm) and lost nothing without it;
+#   alpha 16-256 with kappa 0.16, 0.08 or 0 were more accurate on some cells but worse in
+#   the worst one (camera / camera+tool circle). kappa is the safety net of the high-gain
+#   profile (config/experiment_high_gain.yaml: alpha >= 64 diverges under camera without it).
+#   Region control keeps kappa 0.16 (config/experiment_region.yaml; docs/gains.md 0b).
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
 # - learning_error_limit 0.01 m (not in the paper; the update laws see the error limited to
@@ -37,5 +39,4 @@ dlc_controller:
     beta_module_output: 0.1
     beta_tracking_input: 0.1
     beta_tracking_output: 0.1
-    learning_gain_limit: 0.16
     jacobian_sigma_floor: 0.15

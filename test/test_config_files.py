@@ -63,8 +63,10 @@ def test_the_check_can_fail():
         cp.config_from_values(dict({s.name: s.default for s in cp.ALL_SPECS}, sat_width=1.0))
 
 
-def test_the_high_gain_profile_changes_only_the_learning_gains():
+def test_the_high_gain_profile_changes_only_the_learning_gains_and_their_limit():
     from dlc_ros.resources import read_params
     high = read_params(CONFIG / 'experiment_high_gain.yaml')
+    # docs/gains.md: alpha, beta and the eqB4 loop-gain limit this alpha needs
+    assert high.pop('learning_gain_limit') == 0.16
     assert {k.split('_')[0] for k in high} == {'alpha', 'beta'} and len(high) == 8
     assert all(v == (4096.0 if k.startswith('alpha') else 0.001) for k, v in high.items())

@@ -95,7 +95,7 @@ def test_high_gains_hold_under_camera_sensing_only_with_the_gain_limit():
 
     In-process (bench.tracking.run_one, ``camera`` condition, seed 0, 1 lap
     of the lemniscate), alpha 4096 of config/experiment_high_gain.yaml: with
-    learning_gain_limit (config/experiment_tracking.yaml) the lap stays within
+    learning_gain_limit (0.16, in the same file) the lap stays within
     a few mm; with it off (the paper's alpha), the same alpha diverges
     (docs/gains.md section 0).
     """

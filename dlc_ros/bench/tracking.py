@@ -29,11 +29,14 @@ Another arm than the UR5e runs the two lemniscate kinds with the paper's
 points moved by its ``experiment_offset`` (as ``experiment --robot``); the
 circle and the Lissajous figure are placed for the UR5e's workspace only.
 
-The k_p ramp clock (``kp_ramp_start``): ``lemniscate`` (default; the
-paper's t / T read on the clock of the shape) starts the ramp when the
+The k_p ramp clock (``kp_ramp_start``): ``plan`` (default here) starts it
+with the trajectory (at home); ``lemniscate`` (the paper's t / T read on the
+clock of the shape, the experiment's default) starts the ramp when the
 first lap starts (kp_ramp_start_time = shape start; before it, on the moves
 the paper does not have, k_p = the config's kp_before_ramp, kp_final in the
-experiment's settings); ``plan`` starts it with the trajectory (at home).
+experiment's settings).  The benchmark keeps ``plan``: on its faster quick
+laps (T = 8 s against the 20 s ramp) under a late camera pose, region
+control starting a lap at k_0 lost the path (docs/gains.md 0a).
 """
 
 import time
@@ -56,8 +59,8 @@ LISSAJOUS = dict(centre=(0.15, -0.45, 0.15), a=0.08, u=(0.8, 0.6, 0.0), b=0.05,
 #: Trajectory kinds of make_plan.
 KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
 KP_RAMP_STARTS = ('plan', 'lemniscate')
-#: The paper's reading (docs/gains.md: the k_p ramp clock).
-DEFAULT_KP_RAMP_START = 'lemniscate'
+#: The benchmark's ramp clock (docs/gains.md 0a: why not the paper's ``lemniscate`` here).
+DEFAULT_KP_RAMP_START = 'plan'
 
 
 def lissajous(t, period, laps, centre, a, u, b, v):

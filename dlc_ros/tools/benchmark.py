@@ -86,9 +86,9 @@ def _parser():
     p.add_argument('--robot', choices=robots.ROBOTS, default=robots.DEFAULT_ROBOT,
                    help='arm of the core and tracking suites (default ur5e; another arm: '
                         'lemniscate trajectories only, no --condition)')
-    p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='lemniscate',
-                   help='k_p ramp clock: lemniscate (the first lap starts it, the paper\'s t/T; '
-                        'default) or plan (the trajectory start; see docs/gains.md)')
+    p.add_argument('--kp-ramp-start', choices=('plan', 'lemniscate'), default='plan',
+                   help='k_p ramp clock: plan (the trajectory start; default) or lemniscate '
+                        '(the first lap starts it, the paper\'s t/T; see docs/gains.md 0a)')
     g = p.add_argument_group('sweep')
     g.add_argument('--alphas', nargs='+', type=float, default=None,
                    help='learning gains (every alpha_*) of the sweep (default 64 256 1024)')
