@@ -93,20 +93,28 @@ def test_high_gains_hold_under_camera_sensing_only_with_the_gain_limit():
     """
     eqB4 closed loop: the high-gain profile under 60 Hz poses 30 ms late.
 
-    In-process (bench.tracking.run_one, ``camera`` condition, seed 0, 1 lap
-    of the lemniscate), alpha 4096 of config/experiment_high_gain.yaml: with
-    learning_gain_limit (0.16, in the same file) the lap stays within
+    In-process (bench.tracking.run_one, ``camera`` condition, seeds 0-2, 1
+    lap of the lemniscate), alpha 4096 of config/experiment_high_gain.yaml:
+    with learning_gain_limit (0.16, in the same file) every lap stays within
     a few mm; with it off (the paper's alpha), the same alpha diverges
-    (docs/gains.md section 0).
+    (docs/gains.md section 0).  The free loop is unstable, so *when* it
+    blows up depends on round-off: replaying the numpy run's inputs through
+    the numba kernel, the commands agree to 1e-16 at first and the
+    difference grows about tenfold every 25 pose steps (17 Dec); one
+    kernel build's summation order once kept seed 0 at 5.5 mm for the lap.
+    Hence three seeds, and most (not all) of them must be lost.
     """
     high = read_params(config_file('experiment_high_gain.yaml'))
-    limited = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
-                               log=lambda *_: None, deep_overrides=high)
-    free = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
-                            log=lambda *_: None,
-                            deep_overrides={**high, 'learning_gain_limit': 0.0})
-    print(f'camera lemniscate lap 1: limited {limited["lap_rms_mm"]} mm, '
-          f'free {free["lap_rms_mm"]} mm diverged {free["diverged"]}')
-    assert not limited['diverged'] and not limited['error_steps']
-    assert limited['lap_rms_mm'][0] < 5.0
-    assert free['diverged'] or free['lap_rms_mm'][0] > 50.0
+    lost = []
+    for seed in (0, 1, 2):
+        limited = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
+                                   seed=seed, log=lambda *_: None, deep_overrides=high)
+        free = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
+                                seed=seed, log=lambda *_: None,
+                                deep_overrides={**high, 'learning_gain_limit': 0.0})
+        print(f'seed {seed}: camera lemniscate lap 1: limited {limited["lap_rms_mm"]} mm, '
+              f'free {free["lap_rms_mm"]} mm diverged {free["diverged"]}')
+        assert not limited['diverged'] and not limited['error_steps']
+        assert limited['lap_rms_mm'][0] < 5.0
+        lost.append(free['diverged'] or free['lap_rms_mm'][0] > 50.0)
+    assert sum(lost) >= 2, lost
