@@ -24,6 +24,13 @@
 #   18.4 mm last lap) and lost the circle after a tool grasp; at 0.03 no cell of the quick
 #   condition grid fails (camera 1.80 / 2.30 mm, camera+tool 2.69 / 2.63 mm) and exact
 #   sensing is unchanged; 0.01-0.02 lose the fast circle's first lap under camera (34-40 mm).
+# - ks = 0.01 m/s (the paper: 0.001; 17 Dec 2nd session, docs/gains.md 0c): k_s sat(dx) of
+#   eq16 is the only force near the bound (the region error vanishes at b: at 1.1 b it is
+#   0.21 x 1.1 mm), so the feedforward's error (J J_hat^+ - I) xdot_d, beyond k_s, pushes the
+#   error out of the region. In-process (lemniscate, ideal, seed 0) the last lap within 1.1 b
+#   went from 26.5 % to 100 %; in the quick condition grid every cell improved (camera+tool
+#   2.69 / 2.63 -> 1.47 / 1.82 mm) and none was lost; ROS experiment region (3 laps): last
+#   lap 0.68 mm, 100 % within 1.1 b (32 % at ks 0.001).
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
 # - jacobian_sigma_floor 0.15 m/rad (eqP1, controller.py): below it the tracking layers also
@@ -44,3 +51,4 @@ dlc_controller:
     learning_gain_limit: 0.16
     jacobian_sigma_floor: 0.15
     region_error_limit: 0.03
+    ks: 0.01
