@@ -104,7 +104,9 @@ def test_high_gains_hold_under_camera_sensing_only_with_the_gain_limit():
     kernel build's summation order once kept seed 0 at 5.5 mm for the lap.
     Hence three seeds, and most (not all) of them must be lost.
     """
-    high = read_params(config_file('experiment_high_gain.yaml'))
+    # at the paper's k_s: the experiment's larger robust term (docs/gains.md 0c) is not
+    # what this test is about
+    high = dict(read_params(config_file('experiment_high_gain.yaml')), ks=0.001)
     lost = []
     for seed in (0, 1, 2):
         limited = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
