@@ -162,6 +162,14 @@ class Kernel:
         """Call the kernel once with this controller's types (compiles or loads the cache)."""
         raise NotImplementedError
 
+    def begin(self, ready, q, qdot, x, x_d, xdot_d, dt, t):
+        """Count a step; return :meth:`inputs`, or None (a fallback: the numpy step runs)."""
+        self.calls += 1
+        args = self.inputs(q, qdot, x, x_d, xdot_d, dt, t) if ready else None
+        if args is None:
+            self.fallbacks += 1
+        return args
+
     def inputs(self, q, qdot, x, x_d, xdot_d, dt, t):
         """
         Return (inp, dt, t, kp) for the kernel, or None: not what step_inputs takes as is.
@@ -195,13 +203,8 @@ class OracleKernel(Kernel):
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Return A0's StepResult, or None: run the numpy step."""
         ctrl = self.ctrl
-        self.calls += 1
-        if ctrl.fault:
-            self.fallbacks += 1
-            return None
-        args = self.inputs(q, qdot, x, x_d, xdot_d, dt, t)
+        args = self.begin(not ctrl.fault, q, qdot, x, x_d, xdot_d, dt, t)
         if args is None:
-            self.fallbacks += 1
             return None
         inp, dt, t, kp = args
         if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.m,):
@@ -277,13 +280,9 @@ class DeepKernel(Kernel):
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Return the deep controller's StepResult, or None: run the numpy step."""
         ctrl = self.ctrl
-        self.calls += 1
-        if ctrl.fault or not ctrl._observers_ready:
-            self.fallbacks += 1
-            return None
-        args = self.inputs(q, qdot, x, x_d, xdot_d, dt, t)
+        args = self.begin(not ctrl.fault and ctrl._observers_ready, q, qdot, x, x_d, xdot_d,
+                          dt, t)
         if args is None:
-            self.fallbacks += 1
             return None
         inp, dt, t, kp = args
         params = ctrl.parameters()
