@@ -15,10 +15,11 @@
 #   the worst one (camera / camera+tool circle). kappa is the safety net of the high-gain
 #   profile (config/experiment_high_gain.yaml: alpha >= 64 diverges under camera without it).
 #   Region control keeps kappa 0.16 (config/experiment_region.yaml; docs/gains.md 0b).
-# - ks = 0.03 m/s (the paper: 0.001; 17 Dec 2nd session, docs/gains.md 0c): the robust term
-#   k_s sgn(dx) of eq16a covers the part of the feedforward J_hat^+ xdot_d the arm does not
-#   follow, which the learning at alpha 4 leaves. Quick condition grid, worst cell 12.0 mm
-#   (ks 0.001) -> 4.43 (0.01) -> 2.75 mm (0.03), exact sensing 0.105 / 0.054 mm, none lost.
+# - ks stays the paper's 0.001 m/s here. ks = 0.03 was more accurate (ROS experiment 0.12 mm,
+#   quick grid worst cell 2.75 mm) but tracking control's robust term is k_s sgn(dx) (eq16a),
+#   a relay: at 0.03 the joint velocity command chattered, 0.096 rad/s RMS change per 2 ms
+#   step and up to 0.35 rad/s (0.0021 and 0.011 at 0.001; docs/gains.md 0d). Region control's
+#   is k_s sat(dx) (eq19), smooth, and uses 0.01 (config/experiment_region.yaml).
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
 # - learning_error_limit 0.01 m (not in the paper; the update laws see the error limited to
@@ -44,4 +45,3 @@ dlc_controller:
     beta_tracking_input: 0.1
     beta_tracking_output: 0.1
     jacobian_sigma_floor: 0.15
-    ks: 0.03
