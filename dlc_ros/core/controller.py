@@ -32,7 +32,7 @@ from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.pipeline import (ERROR, LEARNING, OK, REINITIALISE, StepPipeline,
                                    StepResult, WARN, WEIGHTS_FILE)
-from dlc_ros.core.update_laws import bounded_step, euler_step, limit_error
+from dlc_ros.core.update_laws import bounded_step, euler_step, limit_error, sigma_floor_push
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 __all__ = ['DeepJacobianController', 'ERROR', 'OK', 'StepResult', 'WARN']
@@ -226,17 +226,14 @@ class DeepJacobianController(StepPipeline):
         smallest singular value to 0 within a few laps while the true one
         stays ~0.24 m/rad; the arm then stalls (docs/gains.md section 0.7).
         """
-        # thin SVD: with more joints than task axes (a 7-joint arm) the full Vt's last
-        # row is a null-space direction of J_hat, not sigma_min's right vector
-        U, S, Vt = np.linalg.svd(s.J, full_matrices=False)
-        e = (floor - S[-1]) * U[:, -1]
+        e, v = sigma_floor_push(s.J, floor)
         cached = getattr(self, '_no_leak', None)
         if cached is None or cached[0] is not self.config:   # replace() validates: once
             cached = self._no_leak = (self.config, self.config.replace(
                 beta_tracking_input=0.0, beta_tracking_output=0.0))
         no_leak = cached[1]
         step = bounded_step if self.config.weight_step == 'bounded' else euler_step
-        pushed = step(self.network, s.cache, Vt[-1], s.E_hat, e, no_leak, gain, False,
+        pushed = step(self.network, s.cache, v, s.E_hat, e, no_leak, gain, False,
                       s.norms)
         n = self.network.num_layers
         out = list(new)

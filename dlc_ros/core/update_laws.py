@@ -60,6 +60,21 @@ def limit_error(e, limit):
     return e * np.minimum(1.0, limit / np.maximum(norms, limit))
 
 
+def sigma_floor_push(J, floor):
+    """
+    Return (e, v) for the eqP1 barrier step of J_hat (p, m) below ``floor`` sigma_f.
+
+    With (u, sigma_min, v) the smallest singular triple of J_hat, sigma_min =
+    u^T J_hat v, so the gradient term G of eq25/eq261 with the error
+    e = (sigma_f - sigma_min) u and the joint velocity v climbs sigma_min
+    (controller.DeepJacobianController._raise_sigma_min, and A5).  The thin
+    SVD: with more joints than task axes (a 7-joint arm) the full Vt's last
+    row is a null-space direction of J_hat, not sigma_min's right vector.
+    """
+    U, S, Vt = np.linalg.svd(J, full_matrices=False)
+    return (floor - S[-1]) * U[:, -1], Vt[-1]
+
+
 def _any_row_longer(rows, limit):
     """Return whether a row of ``rows`` (a list of floats or of lists) has a norm > limit."""
     for row in (rows if rows and type(rows[0]) is list else [rows]):

@@ -41,7 +41,7 @@ from dlc_ros.core.control_law import control_command_rows, error_terms
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
 from dlc_ros.core.update_laws import (bounded_array_step, input_layer_rate, limit_error,
-                                      output_layer_rate)
+                                      output_layer_rate, sigma_floor_push)
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 
@@ -115,9 +115,8 @@ class TrackingOnlyDeepController(StepPipeline):
         new = self._step_weights(s.cache, s.qdot, E, gain)
         floor = c.jacobian_sigma_floor
         if floor > 0.0 and s.sv[-1] < floor:                            # eqP1
-            U, S, Vt = np.linalg.svd(s.J)
-            pushed = self._step_weights(s.cache, Vt[-1], (floor - S[-1]) * U[:, -1], gain,
-                                        leakage=False, lower_layers=False)
+            e, v = sigma_floor_push(s.J, floor)
+            pushed = self._step_weights(s.cache, v, e, gain, leakage=False, lower_layers=False)
             n = self.network.num_layers
             for i in (n - 2, n - 1):                   # the tracking layers, as the deep one
                 new[i] = new[i] + (pushed[i] - self.network.W[i])
