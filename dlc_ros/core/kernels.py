@@ -403,6 +403,21 @@ def _normalised(c_grad, c_leak, r, kappa):
 
 
 @_jit
+def _bounded_factors(c_grad, c_leak, grad_term, w_norm, limit):
+    """
+    Return (lam, scale) of one bounded weight step: W' = lam W + scale G (eqB2, eqB3).
+
+    grad_term = c_grad ||G||_F (its bound), c_leak already times |e|:
+    m = 1 + (grad_term + c_leak ||W||_F) / nu (eqB2), lam = exp(-c_leak / m) and
+    scale = (1 - lam) / (c_leak / m) c_grad / m (eqB3; c_grad / m without leakage).
+    """
+    mm = 1.0 + (grad_term + c_leak * w_norm) / limit                  # eqB2
+    kk = c_leak / mm
+    lam = math.exp(-kk)                                               # eqB3
+    return lam, (-math.expm1(-kk) / kk if kk > 0.0 else 1.0) * c_grad / mm
+
+
+@_jit
 def input_layer(W, W_out, z_index, Z, DZ, qdot, e, c_grad, c_leak, bounded, limit, w_norm,
                 kappa, out, acc, D):
     r"""
@@ -449,11 +464,8 @@ def input_layer(W, W_out, z_index, Z, DZ, qdot, e, c_grad, c_leak, bounded, limi
                     z_sq += Z[z_index, k, j] * Z[z_index, k, j]
         g_sq = d_sq * z_sq                                            # ||G||_F^2 (bound)
         c_grad, c_leak = _normalised(c_grad, c_leak, g_sq / e_sq, kappa)  # eqB4
-        c_leak *= e_norm
-        mm = 1.0 + (c_grad * math.sqrt(g_sq) + c_leak * w_norm) / limit   # eqB2
-        kk = c_leak / mm
-        lam = math.exp(-kk)                                           # eqB3
-        scale = (-math.expm1(-kk) / kk if kk > 0.0 else 1.0) * c_grad / mm
+        lam, scale = _bounded_factors(c_grad, c_leak * e_norm, c_grad * math.sqrt(g_sq),
+                                      w_norm, limit)
         for k in range(m):
             for j in range(h):
                 D[k, j] *= scale
@@ -506,11 +518,8 @@ def output_layer(W_out, z_index, Z, U, DZ, qdot, e, c_grad, c_leak, bounded, lim
         if kappa > 0.0:
             c_grad, c_leak = _normalised(c_grad, c_leak, math.sqrt(v_sq * phi_sq),
                                          kappa)                       # eqB4
-        c_leak *= e_norm
-        mm = 1.0 + (c_grad * e_norm * math.sqrt(v_sq) + c_leak * w_norm) / limit
-        kk = c_leak / mm
-        lam = math.exp(-kk)
-        scale = (-math.expm1(-kk) / kk if kk > 0.0 else 1.0) * c_grad / mm
+        lam, scale = _bounded_factors(c_grad, c_leak * e_norm,
+                                      c_grad * e_norm * math.sqrt(v_sq), w_norm, limit)
     else:
         lam = 1.0 - c_leak * e_norm
         scale = c_grad
