@@ -82,3 +82,30 @@ def closed_loop(controller, jacobian, laps=3, period=8.0, dt=DT, q0=Q0, radius=0
         est_rms=np.array([np.sqrt(np.mean(est[k * per:(k + 1) * per] ** 2, axis=0))
                           for k in range(laps)]),
         statuses=statuses, dx=dxs)
+
+
+def sigma_floor_step(controller_class, joints):
+    """
+    Return {floor: (change of sigma(J_hat(q)), [layer changed?])} of one eqP1 test step.
+
+    One step of ``controller_class`` (tracking settings, k_s = 0) at zero error
+    and zero joint velocity, with ``jacobian_sigma_floor`` 0 and 10 m/rad
+    (always below it), on ``joints`` joints: only the sigma floor can move the
+    weights (test_core_region_error_limit, test_baselines_tracking_only).
+    """
+    from dlc_ros.core.config import ControllerConfig
+    q = np.array([0.3, -1.2, 1.1, 0.4, -0.6, 0.2, 0.9])[:joints]
+    x = np.array([0.1, -0.4, 0.3])
+    change = {}
+    for floor in (0.0, 10.0):
+        cfg = ControllerConfig(variant='tracking', jacobian_sigma_floor=floor, ks=0.0,
+                               ksl=0.0, kp_initial=10.0, kp_final=10.0)
+        ctrl = controller_class(cfg, num_joints=joints)
+        weights = [w.copy() for w in ctrl.network.W]
+        sigma = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)
+        ctrl.reset(x)
+        res = ctrl.step(q, np.zeros(joints), x, x, np.zeros(3), 0.002, 1.0)
+        assert res.ok, res.reason
+        change[floor] = (np.linalg.svd(ctrl.jacobian(q), compute_uv=False) - sigma,
+                         [not np.array_equal(a, b) for a, b in zip(weights, ctrl.network.W)])
+    return change

@@ -1,6 +1,7 @@
 """A5 deep network learning from the tracking error only (back-propagated eq25)."""
 
-from core_support import closed_loop, perturbed_weights, Q0, teacher_network
+from core_support import (closed_loop, perturbed_weights, Q0, sigma_floor_step,
+                          teacher_network)
 import numpy as np
 import pytest
 
@@ -71,22 +72,10 @@ def test_sigma_floor_raises_the_smallest_singular_value_like_the_deep_controller
     As in the deep controller (test_core_region_error_limit), sigma_min moves at first
     order and the other singular values hardly do, also on a 7-joint arm.
     """
-    q = np.array([0.3, -1.2, 1.1, 0.4, -0.6, 0.2, 0.9])[:joints]
-    x = np.array([0.1, -0.4, 0.3])
-    change = {}
-    for floor in (0.0, 10.0):                     # 10 m/rad: always below the floor
-        cfg = ControllerConfig(variant='tracking', jacobian_sigma_floor=floor, ks=0.0,
-                               ksl=0.0, kp_initial=10.0, kp_final=10.0)
-        ctrl = TrackingOnlyDeepController(cfg, num_joints=joints)
-        before = [w.copy() for w in ctrl.network.W]
-        sigma = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)
-        res = ctrl.step(q, np.zeros(joints), x, x, np.zeros(3), 0.002, 1.0)
-        assert res.ok, res.reason
-        change[floor] = (np.linalg.svd(ctrl.jacobian(q), compute_uv=False) - sigma,
-                         [not np.array_equal(a, b) for a, b in zip(before, ctrl.network.W)])
+    change = sigma_floor_step(TrackingOnlyDeepController, joints)
     assert np.all(change[0.0][0] == 0.0) and not any(change[0.0][1])  # zero error and qdot
     moved = change[10.0][0]
     assert moved[-1] > 0.0
     assert moved[-1] > 10.0 * np.max(np.abs(moved[:-1])), moved
-    n = len(before)                               # only the tracking layers, as the deep one
+    n = len(change[10.0][1])                      # only the tracking layers, as the deep one
     assert change[10.0][1] == [False] * (n - 2) + [True, True]

@@ -1,5 +1,6 @@
 """region_error_limit (eqR1): the region error is clipped per axis (control law, learning)."""
 
+from core_support import sigma_floor_step
 import numpy as np
 import pytest
 
@@ -46,19 +47,9 @@ def test_sigma_floor_step_raises_the_smallest_singular_value(joints):
     null-space direction of J_hat instead of sigma_min's right vector moves sigma_min
     only at second order (1e-5 against 3e-4 for another singular value, measured).
     """
-    q = np.array([0.3, -1.2, 1.1, 0.4, -0.6, 0.2, 0.9])[:joints]
-    x = np.array([0.1, -0.4, 0.3])
-    change = {}
-    for floor in (0.0, 10.0):                     # 10 m/rad: always below the floor
-        cfg = ControllerConfig(variant='tracking', jacobian_sigma_floor=floor, ks=0.0,
-                               ksl=0.0, kp_initial=10.0, kp_final=10.0)
-        ctrl = DeepJacobianController(cfg, num_joints=joints)
-        before = np.linalg.svd(ctrl.jacobian(q), compute_uv=False)
-        ctrl.reset(x)
-        res = ctrl.step(q, np.zeros(joints), x, x, np.zeros(3), 0.002, 1.0)
-        assert res.ok, res.reason
-        change[floor] = np.linalg.svd(ctrl.jacobian(q), compute_uv=False) - before
-    assert np.all(change[0.0] == 0.0)             # zero error, zero qdot: nothing learned
-    moved = change[10.0]
+    change = sigma_floor_step(DeepJacobianController, joints)
+    assert np.all(change[0.0][0] == 0.0)          # zero error, zero qdot: nothing learned
+    assert not any(change[0.0][1])
+    moved = change[10.0][0]
     assert moved[-1] > 0.0
     assert moved[-1] > 10.0 * np.max(np.abs(moved[:-1])), moved
