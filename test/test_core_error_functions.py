@@ -53,3 +53,21 @@ def test_kp_ramp_endpoints_and_monotone():
     assert np.all(np.diff(k) >= 0.0)
     assert abs(kp_ramp(10.0, 0.01, 10.0, 20.0) - 5.005) < 1e-12
     assert kp_ramp(3.0, 10.0, 10.0, 20.0) == 10.0
+
+
+def test_robust_sign_is_sgn_at_phi_0_and_eq19_inside_a_layer():
+    from dlc_ros.core.error_functions import robust_sign, robust_sign_of_floats, sign
+    dx = np.linspace(-0.01, 0.01, 2001)
+    np.testing.assert_array_equal(robust_sign(dx, 0.0), sign(dx))
+    np.testing.assert_array_equal(robust_sign_of_floats(dx.tolist(), 0.0), sign(dx))
+    phi = 0.002
+    s = robust_sign(dx, phi)
+    np.testing.assert_array_equal(s, saturation(dx, phi))
+    np.testing.assert_allclose(robust_sign_of_floats(dx.tolist(), phi), s, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(s[np.abs(dx) >= phi], np.sign(dx[np.abs(dx) >= phi]))
+    # eqS1 is continuous: neighbouring errors 10 um apart give S within pi/2 * 10/2000;
+    # sgn jumps by 1 at 0
+    assert np.max(np.abs(np.diff(s))) <= 0.5 * np.pi * 1e-5 / phi + 1e-12
+    assert np.max(np.abs(np.diff(sign(dx)))) == 1.0
+    # Delta x^T S >= ||Delta x||_1 - 0.167 phi per axis (the bound of control_law, eqS1)
+    assert np.all(dx * s >= np.abs(dx) - 0.1672 * phi)

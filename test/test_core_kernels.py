@@ -59,6 +59,7 @@ DEEP_CASES = {
                                                region_error_limit=0.01)),
     'damped_scaled': ('region', dict(damping_sigma_threshold=5.0, max_joint_velocity=0.05)),
     'tanh': ('tracking', dict(activation='tanh')),
+    'tracking_boundary_layer': ('tracking', dict(robust_boundary_layer=0.003, ks=0.03)),
     'tracking_modules_off_per_second': ('tracking', dict(estimated_error_learning=False,
                                                          eta_mode='per_second', eta=2.0)),
 }

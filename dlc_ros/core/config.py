@@ -115,6 +115,10 @@ PARAMETER_SPECS = (
     _p('ks', 'double', 0.001, 'k_s of eq16/eq16a (saturation / sign term), m/s', 0.0, 10.0),
     _p('ksl', 'double', 0.001, 'k_sl of eq1/eq1a (observer saturation / sign term), m/s',
        0.0, 10.0),
+    _p('robust_boundary_layer', 'double', 0.0,
+       'phi: tracking control (eq16a) only: the robust term k_s sgn(dx), a relay that '
+       'chatters, becomes k_s sat(dx) of eq19 with width phi (eqS1 in control_law.py); the '
+       'observers (eq1a) keep sgn; 0: sgn (the paper), m', 0.0, 1.0),
     _p('region_bound', 'double', 0.001, 'b_i of eq17 for the tracking error, m', 1e-9, 10.0),
     _p('observer_bound', 'double', 0.001, 'b_li of eq17 for the estimated errors, m',
        1e-9, 10.0),

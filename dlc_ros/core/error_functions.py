@@ -49,6 +49,26 @@ def sign(dx):
     return np.sign(np.asarray(dx, dtype=float))
 
 
+def robust_sign(dx, phi):
+    """
+    Return S of eq16a's robust term: sgn(dx) for phi = 0, else sat(dx) of eq19, width phi.
+
+    The boundary layer of control_law (eqS1): phi (m) > 0 replaces the relay
+    by the paper's own smooth saturation with a_i = phi.
+    """
+    if phi > 0.0:
+        return saturation(dx, phi)
+    return sign(dx)
+
+
+def robust_sign_of_floats(values, phi):
+    """Return :func:`robust_sign` (eqS1) for a short list of floats, as a list."""
+    if phi > 0.0:
+        k = 0.5 * math.pi / phi
+        return [math.sin(k * min(max(v, -phi), phi)) for v in values]
+    return [(v > 0.0) - (v < 0.0) for v in values]
+
+
 def region_terms_of_floats(values, b, N, a=None):
     """
     Return (xi list, P, sat list) of eq17, eq11, eq19 for a short list of floats.

@@ -61,9 +61,9 @@ DONE, FALLBACK = 0.0, 1.0
 # Layout of the config vector (compiled_step.config_vector) ...
 (C_TRACKING, C_TANH, C_KS, C_KSL, C_B, C_BL, C_A, C_AL, C_N, C_XIMAX, C_SIGTHR, C_LMAX,
  C_VMAX, C_CMDMAX, C_WMAX, C_DTMAX, C_ETA, C_PERIOD, C_BOUNDED, C_NU, C_KAPPA, C_ELIM, C_AMI,
- C_AMO, C_ATI, C_ATO, C_BMI, C_BMO, C_BTI, C_BTO, C_MODULES, C_FLOOR) = range(32)
+ C_AMO, C_ATI, C_ATO, C_BMI, C_BMO, C_BTI, C_BTO, C_MODULES, C_FLOOR, C_PHI) = range(33)
 #: ... and its length.
-CONFIG_SIZE = 32
+CONFIG_SIZE = 33
 
 # ... and of the info vector a step returns (deep_step: then the n + L new weight
 # norms, then n + L flags, 1 where that array changed).
@@ -271,17 +271,23 @@ def error_terms(dx, cfg, E, S):
     Write E, S of eq16 / eq16a for dx to E, S (p,); return the tracking potential.
 
     controller.DeepJacobianController.command: tracking (eq16a) E = dx,
-    S = sgn(dx), P = |dx|^2 / 2; region (eq16) E = Delta xi (eq17) clipped
+    S = sgn(dx) or, with the boundary layer phi > 0, sat(dx; phi) (eqS1,
+    control_law), P = |dx|^2 / 2; region (eq16) E = Delta xi (eq17) clipped
     to +-xi_max where region_error_limit > 0 (eqR1), S = sat(dx) (eq19),
     P of eq11.
     """
     p = dx.shape[0]
     if cfg[C_TRACKING] != 0.0:
         pot = 0.0
+        phi = cfg[C_PHI]
+        k = 0.5 * np.pi / phi if phi > 0.0 else 0.0
         for i in range(p):
             v = dx[i]
             E[i] = v
-            S[i] = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+            if phi > 0.0:                                            # eqS1
+                S[i] = math.sin(k * min(max(v, -phi), phi))
+            else:
+                S[i] = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
             pot += v * v
         return 0.5 * pot
     pot = region_terms(dx, cfg[C_B], cfg[C_N], E)

@@ -14,7 +14,9 @@ with fixed features phi (h,) = [sigma(V q + c), 1] (V, c random and seeded:
 a one-hidden-layer network whose inner layer is frozen), W_k (p, h) and the
 control law of the paper, eq16a:
 :math:`\dot q = \hat J^\dagger \dot x_d - k_p \hat J^T \Delta x - k_s
-\hat J^\dagger \mathrm{sgn}(\Delta x)`.
+\hat J^\dagger \mathrm{sgn}(\Delta x)`, with sgn replaced by the boundary
+layer eqS1 (control_law; ``robust_boundary_layer`` > 0) as the deep
+controller's (the same law, for a fair comparison).
 
 Sign (Lyapunov): with :math:`\dot x = \sum_k W_k\phi\dot q_k + \epsilon` and
 Delta W_k = W_k - W_hat_k, eq16a gives
@@ -62,6 +64,7 @@ import numpy as np
 from dlc_ros.core import registry
 from dlc_ros.core.activations import get_activation
 from dlc_ros.core.control_law import control_command_rows
+from dlc_ros.core.error_functions import robust_sign_of_floats
 from dlc_ros.core.pipeline import LEARNING, StepPipeline
 from dlc_ros.core.update_laws import limit_error
 
@@ -147,8 +150,10 @@ class SingleLayerController(StepPipeline):
     def command(self, s):
         """Return eq16a with the single-layer estimate."""
         dx = s.dx.tolist()
+        c = self.config
         return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), dx,
-                                    [(v > 0.0) - (v < 0.0) for v in dx], s.kp, self.config.ks)
+                                    robust_sign_of_floats(dx, c.robust_boundary_layer), s.kp,
+                                    c.ks)
 
     def learn(self, s):
         """Return [W + dt L grad P_l(dx) (phi qdot_k)^T / m] for every column k (eqH1)."""

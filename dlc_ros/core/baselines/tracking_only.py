@@ -25,7 +25,8 @@ Gains: alpha_tracking_input / beta_tracking_input for every layer below
 the output, alpha_tracking_output / beta_tracking_output for it, all
 scaled by eta as in the core (``eta_mode``) and integrated by the same
 ``weight_step`` (Euler or update_laws.bounded_array_step, eqB2-eqB4).
-Control law eq16 / eq16a.  The deep controller's protections apply the
+Control law eq16 / eq16a (with the deep controller's boundary layer eqS1,
+``robust_boundary_layer``).  The deep controller's protections apply the
 same way (same settings): ``learning_error_limit``, ``learning_gain_limit``
 (eqB4) and the sigma floor ``jacobian_sigma_floor`` (eqP1, on the tracking
 layers W_{n-1}, W_n as in the deep controller;
@@ -102,7 +103,8 @@ class TrackingOnlyDeepController(StepPipeline):
     def command(self, s):
         """Return eq16 / eq16a; the error term E is kept for the update."""
         c = self.config
-        E, S = error_terms(s.dx, c.variant, c.region_bound, c.sat_width, c.region_exponent)
+        E, S = error_terms(s.dx, c.variant, c.region_bound, c.sat_width, c.region_exponent,
+                           c.robust_boundary_layer)
         s.E = E
         return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), E.tolist(),
                                     S.tolist(), s.kp, c.ks)
