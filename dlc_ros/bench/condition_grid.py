@@ -68,7 +68,7 @@ def run(controllers, trajectories, condition_names, seeds, laps=3, quick=False,
     jobs, copies = [], []
     for cond in condition_names:
         for kind in trajectories:
-            period = (8.0 if kind == 'lemniscate' else 5.0) if quick else None
+            period = (8.0 if kind.startswith('lemniscate') else 5.0) if quick else None
             for name in controllers:
                 for seed in seeds:
                     key = (name, kind, cond, seed)

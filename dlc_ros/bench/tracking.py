@@ -23,7 +23,13 @@ Trajectories (DESIGN.md section 5, dlc_ros.trajectory.compose):
   away from home, the lemniscate and the circle;
 - ``lemniscate_direct``: as the paper's region experiment: from home the
   8 s move to the initial position (learning on), then the laps start at
-  once with x_d(0) = c + r1 0.24 m away (no approach segment).
+  once with x_d(0) = c + r1 0.24 m away (no approach segment);
+- ``lemniscate_from_initial``: the paper's region experiment as it reads:
+  the arm starts at rest *at* the initial position (joint angles by
+  :func:`initial_configuration`), the laps start at t = 0 with x_d(0) 0.24 m
+  away: no move, no approach, and no learning before the first lap (the
+  pre-trained network, fitted near home 0.78 m away, extrapolates there:
+  |J_hat - J| / |J| = 1.03 at the start).  Both ramp clocks coincide.
 
 Another arm than the UR5e runs the two lemniscate kinds with the paper's
 points moved by its ``experiment_offset`` (as ``experiment --robot``); the
@@ -43,6 +49,7 @@ import time
 
 import numpy as np
 
+from dlc_ros import robots
 from dlc_ros.bench import conditions
 from dlc_ros.bench.metrics import tracking_metrics
 from dlc_ros.bench.roster import build, NAMES
@@ -57,7 +64,9 @@ CIRCLE = dict(centre=(-0.30, -0.45, 0.30), radius=0.1, normal=(0.3, 0.2, 1.0), p
 LISSAJOUS = dict(centre=(0.15, -0.45, 0.15), a=0.08, u=(0.8, 0.6, 0.0), b=0.05,
                  v=(0.0, 0.0, 1.0), period=12.0)
 #: Trajectory kinds of make_plan.
-KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
+KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct', 'lemniscate_from_initial')
+#: Kinds whose arm starts at the paper's initial position, not at home.
+STARTS_AT_INITIAL = ('lemniscate_from_initial',)
 KP_RAMP_STARTS = ('plan', 'lemniscate')
 #: The benchmark's ramp clock (docs/gains.md 0a: why not the paper's ``lemniscate`` here).
 DEFAULT_KP_RAMP_START = 'plan'
@@ -72,6 +81,37 @@ def lissajous(t, period, laps, centre, a, u, b, v):
         + np.outer(b * np.sin(2.0 * w * t), v)
     xdot = np.outer(a * w * np.cos(w * t), u) + np.outer(2.0 * b * w * np.cos(2.0 * w * t), v)
     return x, xdot
+
+
+def initial_configuration(arm, x, q_start=None, steps=100, iterations=20):
+    """
+    Return joint angles (n,) of ``arm`` with tool0 at x (3,), reached from q_start (home).
+
+    Damped Gauss-Newton on the controlled joints along the straight line from
+    tool0(q_start) to x in ``steps`` steps (continuation), so the solution is on the
+    branch a Cartesian move from q_start reaches (the other joints keep their
+    angles).
+    """
+    q = np.array(arm.home if q_start is None else q_start, dtype=float)
+    idx = arm.controlled_indices()
+    x, x0 = np.asarray(x, dtype=float), arm.tool0_position(q)
+    for s in np.linspace(0.0, 1.0, steps + 1)[1:]:
+        goal = x0 + s * (x - x0)
+        for _ in range(iterations):
+            e = goal - arm.tool0_position(q)
+            if not np.linalg.norm(e) > 1e-12:
+                break
+            J = arm.position_jacobian(q)[:, idx]
+            q[idx] += np.linalg.solve(J.T @ J + 1e-9 * np.eye(len(idx)), J.T @ e)
+    return q
+
+
+def start_joints(kind, arm):
+    """Return the arm's start joint angles (n,) for trajectory ``kind`` (home for most)."""
+    if kind in STARTS_AT_INITIAL:
+        return initial_configuration(
+            arm, shapes.PAPER_INITIAL_POSITION + np.asarray(arm.experiment_offset, float))
+    return np.array(arm.home, dtype=float)
 
 
 def make_plan(kind, home_x, laps=3, lap_period=None, offset=(0.0, 0.0, 0.0)):
@@ -114,6 +154,11 @@ def make_plan(kind, home_x, laps=3, lap_period=None, offset=(0.0, 0.0, 0.0)):
         return compose.plan([(period * laps, lap_fn)], RATE,
                             [np.asarray(home_x, float),
                              shapes.PAPER_INITIAL_POSITION + offset], [8.0]), period
+    if kind == 'lemniscate_from_initial':
+        period = lap_period or shapes.PAPER_PERIOD
+        # the arm is at the initial position (start_joints); the laps start at t = 0
+        return compose.lemniscate_plan(period=period, laps=laps, rate=RATE,
+                                       centre=shapes.PAPER_CENTRE + offset), period
     raise ValueError(f'unknown trajectory {kind!r}; choose from {list(KINDS)}')
 
 
@@ -138,7 +183,9 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
         raise ValueError(f'kp_ramp_start {kp_ramp_start!r}: choose from {list(KP_RAMP_STARTS)}')
     cond = conditions.get(condition)
     dt = 1.0 / RATE
-    sim = ArmSim(control_period=dt, seed=seed, robot=robot, **cond.sensor)
+    arm = robots.get(robot)
+    sim = ArmSim(start_joints(kind, arm), control_period=dt, seed=seed, robot=arm,
+                 **cond.sensor)
     idx = sim.robot.controlled_indices()
     plan, period = make_plan(kind, sim.true_point_position, laps, lap_period,
                              sim.robot.experiment_offset)

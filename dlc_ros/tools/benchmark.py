@@ -51,7 +51,8 @@ from dlc_ros.bench.conditions import NAMES as CONDITION_NAMES
 from dlc_ros.cli import parse
 from dlc_ros.ros.executors import DEFAULT_EXECUTOR, EXECUTORS
 
-TRAJECTORY_KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct')
+TRAJECTORY_KINDS = ('lemniscate', 'circle', 'lissajous', 'lemniscate_direct',
+                    'lemniscate_from_initial')
 
 SUITES = ('core', 'tracking', 'sim', 'pipeline', 'sweep')
 DEFAULT_SUITES = ('core', 'tracking', 'sim', 'pipeline')
