@@ -3,8 +3,9 @@ Synthetic controller runs written as MCAP for the report and replay tests.
 
 :func:`write_run` writes, through the recorder's own sink, the topics the
 controller publishes (tracking error, estimated errors, desired position,
-learning state with labelled flags) and the measured pose, with seeded
-random values, and returns the arrays it wrote so a test can compute the
+learning state with labelled flags, the joint velocity commands: smooth
+for joints 0-1, a relay on joint 2 from step n // 2) and the measured pose,
+with seeded random values, and returns the arrays it wrote so a test can compute the
 expected metrics independently.
 """
 
@@ -43,6 +44,9 @@ def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
     est = {m: rng.normal(0.0, 0.0005 * m, (n, 3)) for m in range(1, modules + 1)}
     xd = np.stack([np.cos(t), np.sin(t), 0.1 * t], axis=1) * 0.1
     flags = rng.random((n, 2)) < 0.2
+    cmd = np.zeros((n, 6))
+    cmd[:, 0], cmd[:, 1] = 0.1 * np.sin(t), 0.05 * np.cos(2.0 * t)
+    cmd[n // 2:, 2] = 0.03 * (-1.0) ** np.arange(n - n // 2)       # a relay
     sink = McapSink(path, chunk_size=chunk_size, flush_period=0.2)
     qos = qos_yaml.profiles_to_yaml([QoSProfile(depth=10)])
     channels = {}
@@ -51,7 +55,8 @@ def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
             ('/dlc_controller/tracking_error', 'geometry_msgs/msg/Vector3Stamped'),
             ('/dlc_controller/desired_position', 'geometry_msgs/msg/PointStamped'),
             ('/tcp_pose_broadcaster/pose', 'geometry_msgs/msg/PoseStamped'),
-            ('/dlc_controller/learning_state', 'std_msgs/msg/Float64MultiArray')] + [
+            ('/dlc_controller/learning_state', 'std_msgs/msg/Float64MultiArray'),
+            ('/forward_velocity_controller/commands', 'std_msgs/msg/Float64MultiArray')] + [
             (f'/dlc_controller/estimated_error/l{m}', 'geometry_msgs/msg/Vector3Stamped')
             for m in est] + (stamped if plain_recorder else []):
         channels[topic] = sink.add_channel(topic, type_name, msgdefs.full_definition(type_name),
@@ -82,6 +87,9 @@ def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
         state.layout.dim = [MultiArrayDimension(label=lb, size=1, stride=1) for lb in LABELS]
         state.data = [1.0, 10.0, float(flags[i, 0]), float(flags[i, 1])]
         put('/dlc_controller/learning_state', state)
+        command = Float64MultiArray()
+        command.data = [float(v) for v in cmd[i]]
+        put('/forward_velocity_controller/commands', command)
         if plain_recorder:
             stamped = _stamped(JointState(name=list(LABELS)), t[i])
             stamped.header.frame_id = ''
@@ -89,4 +97,4 @@ def write_run(path, n=400, dt=0.01, t0=100.0, modules=2, metadata=None, seed=3,
             put('/dlc_controller/learning_state_stamped', stamped)
     sink.close()
     return {'t': t, 'dx': dx, 'est': est, 'xd': xd, 'damped': flags[:, 0],
-            'velocity_scaled': flags[:, 1]}
+            'velocity_scaled': flags[:, 1], 'cmd': cmd}

@@ -29,6 +29,14 @@ def test_tracking_metrics_use_the_last_lap_and_first_reach():
                                              m['last_lap_rms_mm']])
     assert m['lap_max_mm'] == pytest.approx([10.0, 3.0])
     assert m['reach_1mm_s'] == pytest.approx(5.0)  # |dx| < 1 mm first at t = 8 s
+    assert m['last_lap_cmd_change_rms'] is None       # no command given
+    cmd = np.zeros((len(t), 3))
+    cmd[t >= 8.0, 2] = 0.02 * (-1.0) ** np.arange(np.count_nonzero(t >= 8.0))   # a relay
+    cmd[t < 8.0, 0] = 0.3                           # a step before the last lap: not in it
+    m = tracking_metrics(t, err, qdot, np.zeros(len(t), bool), t > 12.0, 3.0, 5.0, 2,
+                         command=cmd)
+    assert m['last_lap_cmd_change_max'] == pytest.approx(0.04)
+    assert m['last_lap_cmd_change_rms'] == pytest.approx(0.04)
 
 
 def test_lap_figures_of_a_run_that_stopped_early():

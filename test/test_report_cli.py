@@ -46,6 +46,13 @@ def test_report_metrics_equal_direct_computation(tmp_path, capsys, plain_recorde
             np.sqrt(np.mean(np.sum(e2 ** 2, axis=1))))
         assert lap['saturation'] == {'damped': int(data['damped'][mask].sum()),
                                      'velocity_scaled': int(data['velocity_scaled'][mask].sum())}
+        d = np.diff(data['cmd'][mask], axis=0)          # command change per step
+        cmd = lap['command']
+        assert cmd['samples'] == mask.sum()
+        assert cmd['rms_change'] == pytest.approx(np.sqrt(np.mean(np.sum(d ** 2, axis=1))))
+        assert cmd['max_change'] == pytest.approx(np.linalg.norm(d, axis=1).max())
+        # lap 1 is before the relay starts (step 200 = t 102 s), lap 2 after it
+        assert (cmd['max_change'] < 0.01) == (k == 0)
     for name in ('estimated_error_l1.png', 'estimated_error_l2.png', 'tracking_error.png',
                  'trajectory_3d.png', 'results.png', 'lap_errors.png'):
         assert (tmp_path / 'out' / name).read_bytes()[:4] == b'\x89PNG'

@@ -59,3 +59,37 @@ def test_compute_metrics_splits_laps():
     assert (lap1['saturation']['damped'], lap2['saturation']['damped']) == (0, 2)
     assert lap2['estimated']['l1']['rms_norm'] == pytest.approx(np.sqrt(3.0))
     assert out['overall']['tracking']['samples'] == 10
+
+
+def test_command_stats_detect_a_relay():
+    # a smooth command (0.5 Hz, 0.2 rad/s) at 500 Hz, then the same plus eq16a's relay
+    # k_s J^+ sgn(dx) flipping on most steps (a 0.03 rad/s square wave on joint 0)
+    t = np.arange(5000) * 0.002
+    smooth = np.stack([0.2 * np.sin(np.pi * t), 0.1 * np.cos(np.pi * t), 0 * t], axis=1)
+    st = metrics.command_stats(smooth)
+    # the smooth command changes by about 0.2 pi * 2 ms = 1.3 mrad/s per step at most
+    assert st['samples'] == 5000 and st['max_change'] < 0.002 and st['rms_change'] < 0.0015
+    assert st['sign_flip_fraction'] < 0.01
+    rng = np.random.default_rng(0)
+    relay = smooth.copy()
+    relay[:, 0] += 0.03 * np.sign(rng.uniform(-0.3, 1.0, len(t)))
+    rt = metrics.command_stats(relay)
+    assert rt['max_change'] == pytest.approx(0.06, abs=0.002)
+    assert rt['rms_change'] > 10 * st['rms_change'] and rt['sign_flip_fraction'] > 0.15
+    assert rt['rms_change_joint'][0] > 10 * rt['rms_change_joint'][2]
+    assert metrics.command_stats(np.zeros((1, 6)))['rms_change'] is None
+    assert metrics.command_stats(np.zeros((0, 6)))['samples'] == 0
+
+
+def test_window_metrics_split_commands_by_lap():
+    t = np.arange(10) * 1.0
+    cmd = np.zeros((10, 2))
+    cmd[6:, 1] = [0.1, -0.1, 0.1, -0.1]
+    out = metrics.compute_metrics((t, np.zeros((10, 3))), {}, {}, [(0.0, 5.0), (5.0, 10.0)],
+                                  0.001, commands=(t, cmd))
+    lap1, lap2 = out['laps']
+    assert lap1['command']['max_change'] == 0.0
+    assert lap2['command']['max_change'] == pytest.approx(0.2)
+    assert lap2['command']['sign_flip_fraction'] == 1.0
+    assert 'command' not in metrics.compute_metrics((t, np.zeros((10, 3))), {}, {},
+                                                    [(0.0, 10.0)], 0.001)['laps'][0]

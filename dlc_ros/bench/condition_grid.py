@@ -93,7 +93,9 @@ def run(controllers, trajectories, condition_names, seeds, laps=3, quick=False,
                     stream.write(json.dumps(row, default=float) + '\n')
             log(f'  [{k}/{len(todo)}] {row["condition"]:11s} {row["trajectory"]:10s} '
                 f'{row["controller"]:20s} seed {row["seed"]}: last-lap rms '
-                f'{_fmt(row["last_lap_rms_mm"])} mm{_flags(row)} ({row["wall_s"]:.0f} s)')
+                f'{_fmt(row["last_lap_rms_mm"])} mm, command change rms '
+                f'{_fmt(row.get("last_lap_cmd_change_rms"), 4)} rad/s{_flags(row)} '
+                f'({row["wall_s"]:.0f} s)')
     by_key = {(r['controller'], r['trajectory'], r['condition'], r['seed']): r for r in rows}
     for name, kind, cond, seed in copies:
         row = dict(by_key[(name, kind, cond, seeds[0])], seed=seed, copied_from_seed=seeds[0])
@@ -132,6 +134,7 @@ def aggregate(rows):
             rms_min=float(np.min(rms)) if rms else None,
             rms_max=float(np.max(rms)) if rms else None,
             max_mean=_mean([r['last_lap_max_mm'] for r in runs]),
+            cmd_change_rms_max=_max([r.get('last_lap_cmd_change_rms') for r in runs]),
             first_error=next((r['first_error'] for r in runs if r['first_error']), ''))
     return out
 
@@ -244,5 +247,10 @@ def _mean(values):
     return float(np.mean(vals)) if vals else None
 
 
-def _fmt(v):
-    return 'n/a' if v is None else f'{v:.3f}'
+def _max(values):
+    vals = [v for v in values if v is not None]
+    return float(np.max(vals)) if vals else None
+
+
+def _fmt(v, digits=3):
+    return 'n/a' if v is None else f'{v:.{digits}f}'

@@ -3,17 +3,20 @@ Tracking figures of one closed-loop run (issue 8 table columns).
 
 All inputs are per control step, sampled at a fixed period: times t (K,) s
 since the run started, tracking errors dx = x - x_d (K, 3) m, measured joint
-velocities (K, m) rad/s and the controller's clamp flags (K,) bool.
+velocities (K, m) rad/s and the controller's clamp flags (K,) bool, and
+optionally the joint velocity commands sent (K, m) rad/s.
 """
 
 import numpy as np
+
+from dlc_ros.report.metrics import command_stats
 
 #: |dx| threshold of the "time to reach" column, m.
 REACH_THRESHOLD = 0.002
 
 
 def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, laps,
-                     threshold=REACH_THRESHOLD):
+                     threshold=REACH_THRESHOLD, command=None):
     """
     Return a dict of the figures of one run.
 
@@ -31,6 +34,10 @@ def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, la
       (shape_start + k T .. shape_start + (k + 1) T), mm; None for a lap
       the run did not reach (learning curves, :func:`lap_figures`).
     - ``reach_1mm_s``: as ``reach_s`` for 1 mm.
+    - ``last_lap_cmd_change_rms`` / ``last_lap_cmd_change_max``: RMS and max
+      over the last lap of |command[k] - command[k-1]| (norm over the joints,
+      rad/s per step; report.metrics.command_stats): a relay such as
+      eq16a's k_s sgn term shows here (None without ``command``).
     """
     t = np.asarray(t, float)
     norm = np.linalg.norm(np.asarray(error, float), axis=1)
@@ -49,7 +56,13 @@ def tracking_metrics(t, error, qdot, damped, scaled, shape_start, lap_period, la
         settle = None
     laps_fig = lap_figures(t, norm, shape_start, lap_period, laps)
     after_1mm = (t >= shape_start - 1e-9) & (norm < 0.001)
+    cmd_rms = cmd_max = None
+    if command is not None:
+        c = command_stats(np.asarray(command, float)[last])
+        cmd_rms, cmd_max = c['rms_change'], c['max_change']
     return {
+        'last_lap_cmd_change_rms': cmd_rms,
+        'last_lap_cmd_change_max': cmd_max,
         'lap_rms_mm': laps_fig['rms_mm'],
         'lap_max_mm': laps_fig['max_mm'],
         'reach_1mm_s': float(t[np.argmax(after_1mm)] - shape_start)

@@ -201,6 +201,7 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
     matcher = PoseMatcher() if cond.pose_matching else None
     err = np.full((steps, 3), np.nan)
     qd = np.zeros((steps, len(idx)))
+    qc = np.zeros((steps, len(idx)))        # the command sent at each step (held ones too)
     damped = np.zeros(steps, bool)
     scaled = np.zeros(steps, bool)
     errors, first_error, diverged, held = 0, '', False, 0
@@ -228,6 +229,7 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
                 errors += 1
                 first_error = first_error or f't={plan.times[i]:.3f}s: {res.reason}'
             cmd[idx] = res.qdot
+        qc[i] = cmd[idx]
         sim.set_velocity_command(cmd)
         sim.step()
         if not np.linalg.norm(err[i]) < ABORT_ERROR:
@@ -236,7 +238,7 @@ def run_one(name, kind, laps=3, lap_period=None, log=print, deep_overrides=None,
     wall = time.perf_counter() - wall
     n = i + 1
     out = tracking_metrics(plan.times[:n], err[:n], qd[:n], damped[:n], scaled[:n],
-                           plan.shape_start, period, laps)
+                           plan.shape_start, period, laps, command=qc[:n])
     if diverged:
         out['last_lap_rms_mm'] = out['last_lap_max_mm'] = None
     out.update(controller=name, trajectory=kind, condition=condition, seed=seed, laps=laps,
@@ -275,11 +277,13 @@ def run(controllers=NAMES, trajectories=('lemniscate', 'circle'), laps=3, quick=
                           robot=robot)
             log(f'  {kind:10s} {name:22s} last-lap rms {_fmt(row["last_lap_rms_mm"])} mm, '
                 f'max {_fmt(row["last_lap_max_mm"])} mm; rms per lap '
-                f'{", ".join(_fmt(v) for v in row["lap_rms_mm"])} mm '
+                f'{", ".join(_fmt(v) for v in row["lap_rms_mm"])} mm; command change per '
+                f'step rms {_fmt(row["last_lap_cmd_change_rms"], 4)} / max '
+                f'{_fmt(row["last_lap_cmd_change_max"], 4)} rad/s '
                 f'({row["wall_s"]:.1f} s wall)')
             rows.append(row)
     return rows
 
 
-def _fmt(v):
-    return 'n/a' if v is None else f'{v:.3f}'
+def _fmt(v, digits=3):
+    return 'n/a' if v is None else f'{v:.{digits}f}'

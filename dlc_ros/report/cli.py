@@ -104,7 +104,8 @@ def build_report(run, cfg):
     flags = {lb: run.learning[lb] for lb in metrics.flag_labels(run.learning)}
     result = metrics.compute_metrics(
         (run.tracking.t, run.tracking.v),
-        {k: (s.t, s.v) for k, s in run.estimated.items()}, flags, windows, cfg['bound'])
+        {k: (s.t, s.v) for k, s in run.estimated.items()}, flags, windows, cfg['bound'],
+        run.commands if len(run.commands[0]) else None)
     return {'file': os.path.abspath(run.path), 'complete': run.complete,
             'truncated_reason': run.error or None, **cfg,
             'modules': sorted(run.estimated), 'saturation_labels': sorted(flags),
@@ -157,8 +158,16 @@ def summary_lines(report):
         lines.append(f"lap {lap['lap']}: RMS|dx| {tr['rms_norm'] * 1e3:.3f} mm, "
                      f"max {tr['max_norm'] * 1e3:.3f} mm, within b {tr['frac_within_b']:.1%}, "
                      f"within 1.1b {tr['frac_within_1_1b']:.1%}, "
-                     f"within 2b {tr['frac_within_2b']:.1%} ({tr['samples']} samples)")
+                     f"within 2b {tr['frac_within_2b']:.1%} ({tr['samples']} samples)"
+                     + _command_text(lap.get('command')))
     return lines
+
+
+def _command_text(cmd):
+    if not cmd or cmd['rms_change'] is None:
+        return ''
+    return (f"; command change per step RMS {cmd['rms_change']:.4f} rad/s, "
+            f"max {cmd['max_change']:.4f} rad/s")
 
 
 def main(argv=None):

@@ -10,6 +10,10 @@ stamp falls back to the MCAP log time.  The learning state is read from
 ``learning_state_stamped`` (header stamp, name[i] <-> position[i]) when the
 file has it; ``learning_state`` (no header: timed by log time, which is wall
 time for a recorder without ``use_sim_time``) only for older recordings.
+The joint velocity commands (``/forward_velocity_controller/commands``, no
+header) are put on the controller clock through the tracking errors the
+same step publishes: their log time is mapped to a stamp by interpolating
+the tracking errors' (log time, stamp) pairs.
 """
 
 from dataclasses import dataclass, field
@@ -26,6 +30,7 @@ ACTUAL = contract.POSE
 LEARNING = contract.LEARNING_STATE
 LEARNING_STAMPED = contract.LEARNING_STATE_STAMPED
 ESTIMATED_RE = contract.ESTIMATED_ERROR_RE
+COMMANDS = contract.COMMANDS.name
 METADATA_NAME = 'dlc_ros'
 
 
@@ -54,6 +59,8 @@ class RunData:
     counts: dict  # topic -> messages read
     complete: bool
     error: str
+    #: joint velocity commands: times (K,) s on the controller clock, values (K, n) rad/s
+    commands: tuple = (np.zeros(0), np.zeros((0, 0)))
 
 
 def learning_labels(layout, size):
@@ -104,10 +111,12 @@ def load_run(path, progress=None):
     est_rows = {}
     learning = {LEARNING: {}, LEARNING_STAMPED: {}}
     counts = {}
+    tracking_log, commands = [], []
     for raw in iter_messages(path, progress=progress, recording=rec):
         counts[raw.topic] = counts.get(raw.topic, 0) + 1
         match = ESTIMATED_RE.match(raw.topic)
-        if raw.topic not in rows and raw.topic not in learning and match is None:
+        if (raw.topic not in rows and raw.topic not in learning and match is None
+                and raw.topic != COMMANDS):
             continue
         decode = decoders.get(raw.channel_id)
         if decode is None:
@@ -117,7 +126,9 @@ def load_run(path, progress=None):
             decoders[raw.channel_id] = decode
         msg = decode(raw.data)
         t = _stamp(msg, raw.log_time) if hasattr(msg, 'header') else raw.log_time * 1e-9
-        if raw.topic == LEARNING:
+        if raw.topic == COMMANDS:
+            commands.append((raw.log_time, tuple(float(v) for v in msg.data)))
+        elif raw.topic == LEARNING:
             labels = learning_labels(msg.layout, len(msg.data))
             for label, value in zip(labels or (), msg.data):
                 learning[LEARNING].setdefault(label, []).append((t, float(value)))
@@ -135,6 +146,8 @@ def load_run(path, progress=None):
             target = rows[TRACKING] if match is None else est_rows.setdefault(
                 int(match.group(1)), [])
             target.append((t, v.x, v.y, v.z))
+            if match is None:
+                tracking_log.append((raw.log_time, t))
     learning_arrays = {}
     for label, pairs in (learning[LEARNING_STAMPED] or learning[LEARNING]).items():
         arr = np.asarray(pairs, dtype=float)
@@ -144,4 +157,22 @@ def load_run(path, progress=None):
         actual=_series(rows[ACTUAL]),
         estimated={k: _series(v) for k, v in sorted(est_rows.items())},
         learning=learning_arrays, metadata=rec.metadata_dict(METADATA_NAME), counts=counts,
-        complete=rec.complete, error=rec.error)
+        complete=rec.complete, error=rec.error, commands=_commands(commands, tracking_log))
+
+
+def _commands(commands, tracking_log):
+    """Return (t (K,), values (K, n)) of the commands in log order, t on the stamp clock."""
+    size = len(commands[-1][1]) if commands else 0
+    commands = [c for c in commands if len(c[1]) == size]    # one layout (the arm's joints)
+    if not commands:
+        return np.zeros(0), np.zeros((0, 0))
+    log = np.array([c[0] for c in commands], dtype=float)
+    values = np.array([c[1] for c in commands], dtype=float)
+    order = np.argsort(log, kind='stable')
+    log, values = log[order], values[order]
+    if len(tracking_log) >= 2:
+        pairs = np.array(sorted(tracking_log), dtype=float)
+        t = np.interp(log, pairs[:, 0], pairs[:, 1])
+    else:
+        t = log * 1e-9
+    return t, values

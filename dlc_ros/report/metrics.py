@@ -6,6 +6,12 @@ eq16 is built from it with bound b; Section 4 reports its convergence to the
 region |Δx_i| ≤ b_i), Δx̂_l = x − x̂_l the estimated error of module l (eq1).
 Every function takes times ``t`` of shape (N,) in seconds and errors of
 shape (N, 3) in metres; nothing here reads files or imports rclpy.
+
+Command smoothness (:func:`command_stats`): the change of the joint velocity
+command between consecutive commands, |q̇_cmd[k] - q̇_cmd[k-1]| (rad/s, norm
+over the joints).  A relay such as eq16a's k_s Ĵ⁺ sgn(Δx) shows as a change
+of the order of 2 k_s |Ĵ⁺| every few steps; a smooth law as a change of the
+order of the path's joint acceleration times the period.
 """
 
 import math
@@ -78,6 +84,36 @@ def module_stats(e):
             'rms_axis': np.sqrt(np.mean(e ** 2, axis=0)).tolist()}
 
 
+def command_stats(cmd):
+    """
+    Summarise joint velocity commands ``cmd`` (N, n) rad/s, in the order sent.
+
+    Returns samples, ``rms_change`` and ``max_change`` of the norm of the
+    change between consecutive commands (rad/s per command), the same per
+    joint (``rms_change_joint``, ``max_change_joint``), ``sign_flip_fraction``
+    (share of consecutive changes, per joint with a change, that reverse the
+    previous change: about 1 for a relay flipping every step) and ``rms_norm``
+    of the command itself.  Fewer than 2 commands give None changes.
+    """
+    cmd = np.asarray(cmd, dtype=float)
+    cmd = cmd.reshape(len(cmd), -1) if cmd.size else np.zeros((0, 0))
+    n = len(cmd)
+    out = {'samples': n, 'rms_change': None, 'max_change': None, 'rms_change_joint': None,
+           'max_change_joint': None, 'sign_flip_fraction': None,
+           'rms_norm': float(np.sqrt(np.mean(np.sum(cmd ** 2, axis=1)))) if n else None}
+    if n < 2:
+        return out
+    d = np.diff(cmd, axis=0)
+    norm = np.linalg.norm(d, axis=1)
+    prod = d[1:] * d[:-1]
+    moved = prod != 0.0
+    out.update(rms_change=float(np.sqrt(np.mean(norm ** 2))), max_change=float(norm.max()),
+               rms_change_joint=np.sqrt(np.mean(d ** 2, axis=0)).tolist(),
+               max_change_joint=np.max(np.abs(d), axis=0).tolist(),
+               sign_flip_fraction=float(np.mean(prod[moved] < 0.0)) if moved.any() else 0.0)
+    return out
+
+
 def flag_labels(labels):
     """Pick the learning_state labels that are clamp/saturation flags, by name."""
     return sorted(lb for lb in labels
@@ -89,12 +125,13 @@ def flag_count(values, threshold=0.5):
     return int(np.count_nonzero(np.asarray(values, dtype=float) > threshold))
 
 
-def window_metrics(window, tracking, estimated, flags, bound):
+def window_metrics(window, tracking, estimated, flags, bound, commands=None):
     """
     Metrics of one lap.
 
     ``tracking`` = (t (N,), dx (N, 3)); ``estimated`` = {l: (t, e)};
-    ``flags`` = {label: (t, values)}.
+    ``flags`` = {label: (t, values)}; ``commands`` = (t (K,), q̇_cmd (K, n))
+    or None (then no 'command' entry).
     """
     t, dx = tracking
     out = {'t_start': float(window[0]), 't_end': float(window[1]),
@@ -107,10 +144,13 @@ def window_metrics(window, tracking, estimated, flags, bound):
     if flags:
         first = next(iter(flags.values()))
         out['saturation_samples'] = int(np.count_nonzero(in_window(first[0], window)))
+    if commands is not None:
+        tc, values = commands
+        out['command'] = command_stats(np.asarray(values)[in_window(np.asarray(tc), window)])
     return out
 
 
-def compute_metrics(tracking, estimated, flags, windows, bound):
+def compute_metrics(tracking, estimated, flags, windows, bound, commands=None):
     """
     Return {'laps': [...], 'overall': {...}} for the given lap windows.
 
@@ -118,7 +158,7 @@ def compute_metrics(tracking, estimated, flags, windows, bound):
     """
     laps = []
     for index, window in enumerate(windows, start=1):
-        lap = window_metrics(window, tracking, estimated, flags, bound)
+        lap = window_metrics(window, tracking, estimated, flags, bound, commands)
         lap['lap'] = index
         laps.append(lap)
     times = [np.asarray(tracking[0], dtype=float)]
@@ -126,4 +166,5 @@ def compute_metrics(tracking, estimated, flags, windows, bound):
     times += [np.asarray(tf, dtype=float) for tf, _ in flags.values()]
     t = np.concatenate(times) if times else np.zeros(0)
     whole = (float(t.min()), float(t.max()) + 1e-9) if len(t) else (0.0, 0.0)
-    return {'laps': laps, 'overall': window_metrics(whole, tracking, estimated, flags, bound)}
+    return {'laps': laps,
+            'overall': window_metrics(whole, tracking, estimated, flags, bound, commands)}

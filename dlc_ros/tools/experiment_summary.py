@@ -4,7 +4,8 @@ Summary of experiment runs: one row per variant, the printed table, summary.json
 A row holds the last lap's tracking figures from the report (RMS and max of
 |Δx|, fractions within b and 2b of the region bound of eq16), the estimated
 error RMS of every module Δx̂_l = x - x̂_l (eq1) over the approach (trajectory
-start to the first lap), the first and the last lap, and the timing.
+start to the first lap), the first and the last lap, the last lap's joint
+velocity command smoothness (report.metrics.command_stats) and the timing.
 """
 
 import json
@@ -54,6 +55,7 @@ def row(variant, report, spec, session):
         'estimated_rms': {'approach': _est(approach), 'first_lap': _est(first),
                           'last_lap': _est(last)},
         'saturation_last_lap': last.get('saturation', {}),
+        'command_last_lap': last.get('command'),
         'wall_seconds': session['wall'], 'sim_seconds': session.get('sim_time'),
         'first_recorded_stamps': first_stamps,
         'controller_errors': session.get('controller_errors', []),
@@ -97,7 +99,19 @@ def table(rows):
         lines.append(f'{r["variant"]:<9} {_mm(t["rms_norm"]):>10} {_mm(t["max_norm"]):>7} '
                      f'{_pct(t["frac_within_b"]):>7} {_pct(t["frac_within_2b"]):>8} {est} '
                      f'{r["wall_seconds"]:>7.1f}')
-    return '\n'.join(lines) + '\n' + lap_lines(rows)
+    return '\n'.join(lines) + '\n' + lap_lines(rows) + command_lines(rows)
+
+
+def command_lines(rows):
+    """Return the printed command smoothness of the last lap (report.metrics.command_stats)."""
+    lines = []
+    for r in rows:
+        c = r.get('command_last_lap')
+        if c and c.get('rms_change') is not None:
+            lines.append(f'{r["variant"]:<9} last lap: joint velocity command change per step '
+                         f'RMS {c["rms_change"]:.4f} rad/s, max {c["max_change"]:.4f} rad/s, '
+                         f'sign flips {c["sign_flip_fraction"]:.0%}')
+    return ''.join('\n' + line for line in lines)
 
 
 def write(out_dir, rows, wall, options):
