@@ -71,3 +71,13 @@ def test_robust_sign_is_sgn_at_phi_0_and_eq19_inside_a_layer():
     assert np.max(np.abs(np.diff(sign(dx)))) == 1.0
     # Delta x^T S >= ||Delta x||_1 - 0.167 phi per axis (the bound of control_law, eqS1)
     assert np.all(dx * s >= np.abs(dx) - 0.1672 * phi)
+
+
+def test_layer_width_eqS2():
+    from dlc_ros.core.config import ControllerConfig
+    from dlc_ros.core.control_law import layer_width
+    c = ControllerConfig.tracking(ks=0.03, robust_boundary_layer=0.0002, robust_layer_steps=8.0)
+    assert layer_width(c, 0.002) == 0.03 * 8.0 * 0.002           # 0.48 mm at 500 Hz
+    assert layer_width(c, 1.0 / 60.0) == 0.03 * 8.0 / 60.0       # 4 mm at a 60 Hz pose
+    assert layer_width(c, 1e-4) == 0.0002                        # the floor phi_0
+    assert layer_width(ControllerConfig.tracking(), 0.002) == 0.0   # the paper's sgn

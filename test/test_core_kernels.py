@@ -60,6 +60,8 @@ DEEP_CASES = {
     'damped_scaled': ('region', dict(damping_sigma_threshold=5.0, max_joint_velocity=0.05)),
     'tanh': ('tracking', dict(activation='tanh')),
     'tracking_boundary_layer': ('tracking', dict(robust_boundary_layer=0.003, ks=0.03)),
+    'tracking_layer_steps': ('tracking', dict(robust_boundary_layer=0.0001, ks=0.03,
+                                              robust_layer_steps=40.0)),
     'tracking_modules_off_per_second': ('tracking', dict(estimated_error_learning=False,
                                                          eta_mode='per_second', eta=2.0)),
 }

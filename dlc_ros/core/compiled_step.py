@@ -102,7 +102,7 @@ def config_vector(c):
         k.C_BMI: c.beta_module_input, k.C_BMO: c.beta_module_output,
         k.C_BTI: c.beta_tracking_input, k.C_BTO: c.beta_tracking_output,
         k.C_MODULES: c.estimated_error_learning, k.C_FLOOR: c.jacobian_sigma_floor,
-        k.C_PHI: c.robust_boundary_layer}
+        k.C_PHI: c.robust_boundary_layer, k.C_PHISTEPS: c.robust_layer_steps}
     for i, value in values.items():
         v[i] = float(value)
     return v

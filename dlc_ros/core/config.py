@@ -116,9 +116,15 @@ PARAMETER_SPECS = (
     _p('ksl', 'double', 0.001, 'k_sl of eq1/eq1a (observer saturation / sign term), m/s',
        0.0, 10.0),
     _p('robust_boundary_layer', 'double', 0.0,
-       'phi: tracking control (eq16a) only: the robust term k_s sgn(dx), a relay that '
-       'chatters, becomes k_s sat(dx) of eq19 with width phi (eqS1 in control_law.py); the '
-       'observers (eq1a) keep sgn; 0: sgn (the paper), m', 0.0, 1.0),
+       'phi_0: tracking control (eq16a) only: the robust term k_s sgn(dx), a relay that '
+       'chatters, becomes k_s sat(dx) of eq19 with width phi = max(phi_0, c k_s dt) '
+       '(eqS1, eqS2 in control_law.py; c: robust_layer_steps); the observers (eq1a) keep '
+       'sgn; phi = 0: sgn (the paper), m', 0.0, 1.0),
+    _p('robust_layer_steps', 'double', 0.0,
+       'c of eqS2: the boundary layer is at least c k_s dt wide (the distance the robust '
+       'term moves the error in c steps of dt), so its gain within the layer is at most '
+       'pi / (2 c dt): a bounded loop gain per step at any pose rate; 0: phi = phi_0, '
+       'dimensionless', 0.0, 1000.0),
     _p('region_bound', 'double', 0.001, 'b_i of eq17 for the tracking error, m', 1e-9, 10.0),
     _p('observer_bound', 'double', 0.001, 'b_li of eq17 for the estimated errors, m',
        1e-9, 10.0),

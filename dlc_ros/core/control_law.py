@@ -67,6 +67,23 @@ eq122 with Delta xi -> Delta x.  Its tracking part is Delta x^T Delta xdot
    -k_s sgn(Delta x), is the layer phi = k_s dt; the arm's unknown J, its
    lag and a late pose need a wider one, chosen by measurement:
    docs/gains.md.)
+
+The width (eqS2): within the layer the robust term is the task-space
+proportional gain K = k_s pi / (2 phi) (the slope of eq19 at 0), through
+J_hat^+, so it is not weakened by a small sigma(J_hat) as k_p J_hat^T is.
+Sampled every dt with a late pose, such a loop limit-cycles (chatters) once
+K dt is no longer small, and a pose's noise sigma reaches the command as
+K sigma.  So the width is
+
+.. math::
+
+    \phi = \max(\phi_0,\ c\, k_s\, dt)                         \qquad (eqS2)
+
+(``robust_boundary_layer`` phi_0, ``robust_layer_steps`` c): K dt <=
+pi / (2 c) at any step length dt, c = 1 being the layer of the implicit
+relay above.  With pose matching (docs/sensing.md) one step is one pose, so
+a 60 Hz camera widens the layer by its period (and its latency and noise,
+which come with a slow pose, need it); at 500 Hz it stays narrow.
 """
 
 from operator import mul
@@ -74,6 +91,11 @@ from operator import mul
 import numpy as np
 
 from dlc_ros.core.error_functions import region_error, robust_sign, saturation
+
+
+def layer_width(config, dt):
+    """Return phi of eqS2 (m) for a step of dt (s): max(phi_0, c k_s dt); 0 = sgn."""
+    return max(config.robust_boundary_layer, config.robust_layer_steps * config.ks * dt)
 
 
 def error_terms(dx, variant, bound, sat_width, exponent, boundary_layer=0.0):

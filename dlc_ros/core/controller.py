@@ -26,7 +26,7 @@ import numpy as np
 
 from dlc_ros.core import registry
 from dlc_ros.core.config import ControllerConfig
-from dlc_ros.core.control_law import control_command_rows
+from dlc_ros.core.control_law import control_command_rows, layer_width
 from dlc_ros.core.error_functions import region_terms_of_floats, robust_sign_of_floats
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.observers import observer_step
@@ -134,8 +134,8 @@ class DeepJacobianController(StepPipeline):
         Return eq16 (region) or eq16a (tracking) from the current weights.
 
         Tracking: S = sgn(Delta x), or with ``robust_boundary_layer`` phi > 0
-        the boundary layer sat(Delta x; phi) of eqS1 (control_law: why, and
-        why the update laws and the observers keep theirs).
+        the boundary layer sat(Delta x; phi) of eqS1, phi of eqS2 (control_law:
+        why, and why the update laws and the observers keep theirs).
 
         ``region_error_limit`` xi_max > 0 clips each axis of the region
         error before it enters eq16 and eq25/eq261:
@@ -160,7 +160,7 @@ class DeepJacobianController(StepPipeline):
         """
         c, dx = self.config, s.dx.tolist()
         if c.variant == 'tracking':
-            E, S = dx, robust_sign_of_floats(dx, c.robust_boundary_layer)   # sgn / eqS1
+            E, S = dx, robust_sign_of_floats(dx, layer_width(c, s.dt))    # sgn / eqS1
             s.p_track = 0.5 * sum([v * v for v in dx])
             s.E = s.dx
         else:

@@ -61,9 +61,10 @@ DONE, FALLBACK = 0.0, 1.0
 # Layout of the config vector (compiled_step.config_vector) ...
 (C_TRACKING, C_TANH, C_KS, C_KSL, C_B, C_BL, C_A, C_AL, C_N, C_XIMAX, C_SIGTHR, C_LMAX,
  C_VMAX, C_CMDMAX, C_WMAX, C_DTMAX, C_ETA, C_PERIOD, C_BOUNDED, C_NU, C_KAPPA, C_ELIM, C_AMI,
- C_AMO, C_ATI, C_ATO, C_BMI, C_BMO, C_BTI, C_BTO, C_MODULES, C_FLOOR, C_PHI) = range(33)
+ C_AMO, C_ATI, C_ATO, C_BMI, C_BMO, C_BTI, C_BTO, C_MODULES, C_FLOOR, C_PHI,
+ C_PHISTEPS) = range(34)
 #: ... and its length.
-CONFIG_SIZE = 33
+CONFIG_SIZE = 34
 
 # ... and of the info vector a step returns (deep_step: then the n + L new weight
 # norms, then n + L flags, 1 where that array changed).
@@ -266,20 +267,21 @@ def region_terms(values, b, N, xi):
 
 
 @_jit
-def error_terms(dx, cfg, E, S):
+def error_terms(dx, cfg, dt, E, S):
     """
     Write E, S of eq16 / eq16a for dx to E, S (p,); return the tracking potential.
 
     controller.DeepJacobianController.command: tracking (eq16a) E = dx,
     S = sgn(dx) or, with the boundary layer phi > 0, sat(dx; phi) (eqS1,
-    control_law), P = |dx|^2 / 2; region (eq16) E = Delta xi (eq17) clipped
+    phi of eqS2 for the step dt: control_law.layer_width), P = |dx|^2 / 2;
+    region (eq16) E = Delta xi (eq17) clipped
     to +-xi_max where region_error_limit > 0 (eqR1), S = sat(dx) (eq19),
     P of eq11.
     """
     p = dx.shape[0]
     if cfg[C_TRACKING] != 0.0:
         pot = 0.0
-        phi = cfg[C_PHI]
+        phi = max(cfg[C_PHI], cfg[C_PHISTEPS] * cfg[C_KS] * dt)          # eqS2
         k = 0.5 * np.pi / phi if phi > 0.0 else 0.0
         for i in range(p):
             v = dx[i]
@@ -772,7 +774,7 @@ def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e
     damped = pinv_p3(J, cfg[C_SIGTHR], cfg[C_LMAX], P, sv)
     if damped < 0:
         return
-    p_track = error_terms(dx, cfg, E, S)
+    p_track = error_terms(dx, cfg, dt, E, S)
     ks = cfg[C_KS]
     o = 2 * m + 2 * p
     for k in range(m):

@@ -63,7 +63,7 @@ import numpy as np
 
 from dlc_ros.core import registry
 from dlc_ros.core.activations import get_activation
-from dlc_ros.core.control_law import control_command_rows
+from dlc_ros.core.control_law import control_command_rows, layer_width
 from dlc_ros.core.error_functions import robust_sign_of_floats
 from dlc_ros.core.pipeline import LEARNING, StepPipeline
 from dlc_ros.core.update_laws import limit_error
@@ -152,7 +152,7 @@ class SingleLayerController(StepPipeline):
         dx = s.dx.tolist()
         c = self.config
         return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), dx,
-                                    robust_sign_of_floats(dx, c.robust_boundary_layer), s.kp,
+                                    robust_sign_of_floats(dx, layer_width(c, s.dt)), s.kp,
                                     c.ks)
 
     def learn(self, s):

@@ -38,7 +38,7 @@ deep controller load) but are unused.
 import numpy as np
 
 from dlc_ros.core import registry
-from dlc_ros.core.control_law import control_command_rows, error_terms
+from dlc_ros.core.control_law import control_command_rows, error_terms, layer_width
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
 from dlc_ros.core.update_laws import (bounded_array_step, input_layer_rate, limit_error,
@@ -104,7 +104,7 @@ class TrackingOnlyDeepController(StepPipeline):
         """Return eq16 / eq16a; the error term E is kept for the update."""
         c = self.config
         E, S = error_terms(s.dx, c.variant, c.region_bound, c.sat_width, c.region_exponent,
-                           c.robust_boundary_layer)
+                           layer_width(c, s.dt))
         s.E = E
         return control_command_rows(s.J_rows, s.pinv_rows, s.xdot_d.tolist(), E.tolist(),
                                     S.tolist(), s.kp, c.ks)
