@@ -242,7 +242,8 @@ def test_no_step_compiles_whatever_the_inputs_layout():
     deep = DeepJacobianController(ControllerConfig.tracking(core_kernel='numba'))
     oracle = KnownJacobianController(ControllerConfig.tracking(core_kernel='numba'), 3, 3,
                                      jacobian_fn=lambda q: np.asfortranarray(teacher.jacobian(q)))
-    before = (len(kernels.deep_step.signatures), len(kernels.oracle_step.signatures))
+    entries = (kernels.deep_entry, kernels.oracle_entry, kernels.deep_step, kernels.oracle_step)
+    before = [len(f.signatures) for f in entries]
     ro = np.zeros(3)
     ro.flags.writeable = False
     strided = np.zeros(6)[::2]
@@ -254,7 +255,7 @@ def test_no_step_compiles_whatever_the_inputs_layout():
         for args in ((Q0, ro, strided, ro, ro, DT, 0.0), (list(Q0), [0, 0, 0], ro, ro, ro, 1, 0),
                      (Q0, ro, ro, strided, ro, np.float32(DT), np.float64(0.1))):
             assert ctrl.step(*args).ok
-    after = (len(kernels.deep_step.signatures), len(kernels.oracle_step.signatures))
+    after = [len(f.signatures) for f in entries]
     assert after == before and deep._fast.fallbacks == 0 and oracle._fast.fallbacks == 0
 
 

@@ -16,7 +16,12 @@ on a control step: every array handed to the kernel has the types of the
 warm-up call (float64, C order, writeable), copies are made where an input
 is not.  The Python around the call is most of a compiled step's time, so
 it is kept short: the inputs are checked and packed by one concatenation
-(:meth:`Kernel.inputs`; whatever step_inputs would reshape goes to numpy).
+(:meth:`Kernel.inputs`; whatever step_inputs would reshape goes to numpy),
+the kernel is one call (kernels.deep_entry / oracle_entry: k_p, the step
+and, for the deep controller, its commit in place on arrays the kernel
+owns, see :class:`DeepKernel`) that writes one new output vector, and the
+StepResult (:class:`CompiledStepResult`) reads its fields from that vector
+when they are asked for.
 A step the kernel cannot finish as the pipeline would (an ERROR, a
 latched fault, the closed-form pseudo-inverse handing over to the SVD, eqP1
 with m > 3) comes back as None from :meth:`Kernel.step`, having committed
@@ -102,7 +107,9 @@ def config_vector(c):
         k.C_BMI: c.beta_module_input, k.C_BMO: c.beta_module_output,
         k.C_BTI: c.beta_tracking_input, k.C_BTO: c.beta_tracking_output,
         k.C_MODULES: c.estimated_error_learning, k.C_FLOOR: c.jacobian_sigma_floor,
-        k.C_PHI: c.robust_boundary_layer, k.C_PHISTEPS: c.robust_layer_steps}
+        k.C_PHI: c.robust_boundary_layer, k.C_PHISTEPS: c.robust_layer_steps,
+        k.C_KPI: c.kp_initial, k.C_KPF: c.kp_final, k.C_KPDUR: c.kp_ramp_duration,
+        k.C_KPSTART: c.kp_ramp_start_time, k.C_KPFINAL: c.kp_before_ramp == 'final'}
     for i, value in values.items():
         v[i] = float(value)
     return v
@@ -115,9 +122,8 @@ def _kernel_array(a):
     return np.array(a, dtype=np.float64, order='C')
 
 
-def _reason(ctrl, dt, s3, damped, scaled):
+def _reason(c, dt, s3, damped, scaled):
     """Return the WARN reasons of a good step, as pipeline.StepPipeline.step words them."""
-    c = ctrl.config
     if not (damped or scaled or dt > c.max_step_dt):
         return ''
     reasons = []
@@ -130,17 +136,123 @@ def _reason(ctrl, dt, s3, damped, scaled):
     return '; '.join(reasons)
 
 
-class Kernel:
-    """Common part of the compiled steps: the config vector, warm-up timing."""
+_NO_NORMS = np.zeros(0)
+_NO_NORMS.flags.writeable = False
 
-    def __init__(self, ctrl):
-        """Keep the controller, allocate the scratch arrays and warm up (compile or load)."""
+
+class CompiledStepResult(StepResult):
+    """
+    The StepResult of a compiled step: its fields are read from the kernel's output vector.
+
+    One output vector (kernels.out_layout) per step holds every figure; a
+    field becomes an array view or a Python value when it is read (qdot at
+    once), so a step builds no object its caller does not ask for.  The
+    vector is the step's own (the next step writes a new one), so a result
+    kept for later reads the same values, as the reference's does.
+    """
+
+    __slots__ = ('_out', '_k', '_config')
+    ok = True
+
+    def __init__(self, out, kernel, config):
+        """Keep the output vector, the kernel (its layout) and the step's config."""
+        self._out, self._k, self._config = out, kernel, config
+        self.qdot = out[kernel.o_q:kernel.o_J]
+
+    @property
+    def reason(self):
+        """Return the WARN reasons ('' when OK)."""
+        o, h = self._out, self._k.head
+        return _reason(self._config, o.item(h + _O_DT), o.item(_I_S3), o.item(_I_DAMPED),
+                       o.item(_I_SCALED))
+
+    @property
+    def status(self):
+        """Return WARN or OK."""
+        return Level.WARN if self.reason else Level.OK
+
+    @property
+    def jacobian(self):
+        """Return J_hat (p, m) of the step."""
+        k = self._k
+        return self._out[k.o_J:k.o_dx].reshape(k.p, k.m)
+
+    @property
+    def tracking_error(self):
+        """Return x - x_d (p,)."""
+        return self._out[self._k.o_dx:self._k.o_eh]
+
+    @property
+    def estimated_errors(self):
+        """Return x - x_hat_l (L, p)."""
+        k = self._k
+        return self._out[k.o_eh:k.o_pots].reshape(k.L, k.p)
+
+    @property
+    def kp(self):
+        """Return the step's k_p."""
+        return self._out.item(self._k.head + _O_KP)
+
+    @property
+    def potentials(self):
+        """Return the L + 1 potentials of the step."""
+        return self._out[self._k.o_pots:self._k.o_xh]
+
+    @property
+    def cond(self):
+        """Return sigma_max / sigma_min of J_hat."""
+        s3 = self._out.item(_I_S3)
+        return self._out.item(_I_S1) / s3 if s3 > 0.0 else math.inf
+
+    @property
+    def damped(self):
+        """Return whether the pseudo-inverse was damped."""
+        return self._out.item(_I_DAMPED) != 0.0
+
+    @property
+    def velocity_scaled(self):
+        """Return whether the command was scaled to max_joint_velocity."""
+        return self._out.item(_I_SCALED) != 0.0
+
+    @property
+    def weight_norms(self):
+        """Return the norms of the weights that produced the command (before the update)."""
+        k = self._k
+        return self._out[k.o_n:k.size] if k.N else _NO_NORMS
+
+    @property
+    def learning_applied(self):
+        """Return whether the update was committed."""
+        return self._out.item(_I_LEARNED) != 0.0
+
+
+_I_S1, _I_S3, _I_DAMPED, _I_SCALED, _I_LEARNED = 1, 3, 4, 5, 6   # kernels.I_*
+_O_KP, _O_DT, _O_T, _O_LEARN = range(4)                           # kernels.O_*
+
+
+class Kernel:
+    """
+    Common part of the compiled steps: the config vector, the output layout, warm-up timing.
+
+    A step (:meth:`step`) packs the inputs into one new array (the only
+    conversion: lists, strided, read-only or other dtypes become float64 as
+    step_inputs would make them), allocates one output vector, calls the
+    kernel's fused entry once and wraps the vector in a
+    :class:`CompiledStepResult`.
+    """
+
+    def __init__(self, ctrl, L=0, N=0):
+        """Keep the controller, the output layout and the sizes; warm up (compile or load)."""
         from dlc_ros.core import kernels
         self.k = kernels
         self.ctrl = ctrl
         self.m, self.p = ctrl.num_joints, ctrl.task_dim
-        self._inp_shape = (2 * self.m + 3 * self.p,)
-        self.info = np.zeros(self.info_size())
+        self.L, self.N = L, N
+        (self.head, self.o_q, self.o_J, self.o_dx, self.o_eh, self.o_pots, self.o_xh,
+         self.o_n, self.size) = kernels.out_layout(self.m, self.p, L, N)
+        self._o_dt, self._o_t, self._o_learn = (self.head + _O_DT, self.head + _O_T,
+                                                self.head + _O_LEARN)
+        self._inp_len = 2 * self.m + 3 * self.p
         self._cfg_of, self._cfg = None, None
         #: Steps asked of the kernel, and those it handed back to the numpy step.
         self.calls = self.fallbacks = 0
@@ -155,59 +267,53 @@ class Kernel:
             self._cfg_of, self._cfg = c, config_vector(c)
         return self._cfg
 
-    def info_size(self):
-        """Return the length of the kernel's info vector."""
-        return self.k.INFO_SIZE
-
     def warm_up(self):
         """Call the kernel once with this controller's types (compiles or loads the cache)."""
         raise NotImplementedError
 
-    def begin(self, ready, q, qdot, x, x_d, xdot_d, dt, t):
-        """Count a step; return :meth:`inputs`, or None (a fallback: the numpy step runs)."""
-        self.calls += 1
-        args = self.inputs(q, qdot, x, x_d, xdot_d, dt, t) if ready else None
-        if args is None:
-            self.fallbacks += 1
-        return args
-
-    def inputs(self, q, qdot, x, x_d, xdot_d, dt, t):
+    def inputs(self, q, qdot, x, x_d, xdot_d, dt, t, learning):
         """
-        Return (inp, dt, t, kp) for the kernel, or None: not what step_inputs takes as is.
+        Return (inp, out) for the fused entry, or None: not what step_inputs takes as is.
 
         inp = (q, qdot, x, x_d, xdot_d) as one new float64 array: the shapes
         step_inputs accepts unchanged ((m,), (p,) sequences); anything it
-        would reshape or refuse goes to the numpy step.
+        would reshape or refuse goes to the numpy step.  out: a new output
+        vector with dt, t and the learning switch written in.
         """
         m, p = self.m, self.p
         try:
             inp = np.concatenate((q, qdot, x, x_d, xdot_d), dtype=np.float64)
-            if (inp.shape != self._inp_shape or len(q) != m or len(qdot) != m
-                    or len(x) != p or len(x_d) != p):
+            if (len(inp) != self._inp_len or len(q) != m or len(qdot) != m
+                    or len(x) != p or len(x_d) != p or inp.ndim != 1):
                 return None
-            dt, t = float(dt), float(t)
+            out = np.empty(self.size)
+            out[self._o_dt] = dt
+            out[self._o_t] = t
         except (TypeError, ValueError):
             return None
-        return inp, dt, t, self.ctrl.kp_at(t) if math.isfinite(t) else math.nan
+        out[self._o_learn] = learning
+        return inp, out
 
 
 class OracleKernel(Kernel):
-    """A0's step (KnownJacobianController) in kernels.oracle_step."""
+    """A0's step (KnownJacobianController) in kernels.oracle_entry."""
 
     def warm_up(self):
-        """Call oracle_step once on a zero state."""
+        """Call oracle_entry once on a zero state."""
         self._J_shape = (self.p, self.m)
-        m, p = self.m, self.p
-        self.k.oracle_step(np.zeros(2 * m + 3 * p), np.eye(p, m), 0.002, 0.0, 1.0, self.cfg(),
-                           np.zeros(m), np.zeros(p), np.zeros(1), self.info)
+        out = np.zeros(self.size)
+        out[self._o_dt] = 0.002
+        self.k.oracle_entry(np.zeros(self._inp_len), np.eye(self.p, self.m), self.cfg(), out)
 
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Return A0's StepResult, or None: run the numpy step."""
         ctrl = self.ctrl
-        args = self.begin(not ctrl.fault, q, qdot, x, x_d, xdot_d, dt, t)
+        self.calls += 1
+        args = None if ctrl.fault else self.inputs(q, qdot, x, x_d, xdot_d, dt, t, 0.0)
         if args is None:
+            self.fallbacks += 1
             return None
-        inp, dt, t, kp = args
+        inp, out = args
         if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.m,):
             q = inp[:self.m].copy()       # what step_inputs would have made of it
         # KnownJacobianController.jacobian, its conversions only where needed
@@ -217,109 +323,104 @@ class OracleKernel(Kernel):
         flags = J.flags
         if not (flags.c_contiguous and flags.writeable):
             J = np.array(J, order='C')
-        qcmd, dx, pots, info = np.empty(self.m), np.empty(self.p), np.empty(1), self.info
-        self.k.oracle_step(inp, J, dt, t, kp, self.cfg(), qcmd, dx, pots, info)
-        code, s1, _, s3, damped, scaled, _ = info.tolist()
-        if code:
+        self.k.oracle_entry(inp, J, self.cfg(), out)
+        if out[0]:                        # kernels.I_CODE: FALLBACK
             self.fallbacks += 1
             return None
-        reason = _reason(ctrl, dt, s3, damped, scaled)
-        return StepResult(qcmd, True, Level.WARN if reason else Level.OK, reason, J, dx,
-                          ctrl._no_errors, kp, pots, s1 / s3 if s3 > 0.0 else math.inf,
-                          bool(damped), bool(scaled), np.zeros(0), False)
+        res = _OracleResult(out, self, ctrl.config)
+        res.jacobian = J
+        return res
+
+
+class _OracleResult(CompiledStepResult):
+    """A0's result: the true J given to the step, no modules, no weights."""
+
+    __slots__ = ('jacobian',)
+    estimated_errors = property(lambda self: self._k.ctrl._no_errors,
+                                doc='Return the (0, p) errors of no module.')
 
 
 class DeepKernel(Kernel):
-    """The deep controller's step (DeepJacobianController) in kernels.deep_step."""
+    """
+    The deep controller's step (DeepJacobianController) in kernels.deep_entry.
+
+    The kernel updates the weights, their norms and the observers in place
+    on a committed step, so it works on arrays of its own: on the first step
+    (and after anything else set the network's arrays or ``x_hat``, e.g.
+    load, set_parameters or a numpy step that learned) it copies them into
+    new arrays and gives those to the controller (``parameters()``,
+    ``x_hat``: they change in place from then on; copy them to keep a
+    value).  Arrays handed in by a caller are never written.
+    """
 
     def __init__(self, ctrl):
-        """Allocate the forward pass, error and update scratch arrays; warm up."""
+        """Allocate the scratch arrays of the new weights; warm up."""
         net = ctrl.network
-        self.n, self.L = net.num_layers, net.num_modules
-        self._checked = ()
-        # what the last committed step left: (its arrays, W, Wo, their norms), x_hat
-        self._last, self._x_hat = None, None
-        super().__init__(ctrl)
-
-    def info_size(self):
-        """Return the length of deep_step's info vector (with norms and flags)."""
-        return self.k.INFO_SIZE + 2 * (self.n + self.L)
-
-    def _call(self, inp, dt, t, kp, learning, W, Wo, norms, x_hat):
-        """Call deep_step; return its fresh outputs (qcmd, J, dx, e_hat, x_hat, pots, W, Wo)."""
-        m, p, L = self.m, self.p, self.L
-        out = (np.empty(m), np.empty((p, m)), np.empty(p), np.empty((L, p)),
-               np.empty((L, p)), np.empty(L + 1), tuple([np.empty(w.shape) for w in W]),
-               tuple([np.empty(w.shape) for w in Wo]))
-        self.k.deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, self.cfg(), *out,
-                         self.info)
-        return out
+        self.n = net.num_layers
+        self._W = self._Wo = None         # the arrays this kernel owns (set on a step)
+        self._newW = tuple([np.empty(w.shape) for w in net.W])
+        self._newWo = tuple([np.empty(w.shape) for w in net.Wo])
+        self._norms = np.ones(self.n + net.num_modules)
+        self._x_hat = None
+        super().__init__(ctrl, net.num_modules, self.n + net.num_modules)
 
     def warm_up(self):
-        """Call deep_step once on the controller's weights at a zero state (nothing kept)."""
-        net, m, p = self.ctrl.network, self.m, self.p
-        W, Wo, _ = self._weights(net.arrays())
-        self._call(np.zeros(2 * m + 3 * p), 0.002, 0.0, 1.0, True, W, Wo,
-                   np.ones(self.n + self.L), np.zeros((self.L, p)))
+        """Call deep_entry once on copies of the controller's weights at a zero state."""
+        net = self.ctrl.network
+        out = np.zeros(self.size)
+        out[self._o_dt], out[self._o_learn] = 0.002, 1.0
+        self.k.deep_entry(np.zeros(self._inp_len),
+                          tuple([np.array(w, dtype=np.float64, order='C') for w in net.W]),
+                          tuple([np.array(w, dtype=np.float64, order='C') for w in net.Wo]),
+                          self._newW, self._newWo, np.ones(self.N), np.zeros((self.L, self.p)),
+                          self.cfg(), out)
 
-    def _weights(self, arrays):
-        """
-        Return (W, Wo, own): tuples of the kernels' array type, copied only where needed.
-
-        own: the arrays handed over are ``arrays`` themselves (no copy).
-        """
-        own = len(arrays) == len(self._checked) and all(map(_same, arrays, self._checked))
-        if not own:
-            fit = [_kernel_array(a) for a in arrays]
-            own = all(map(_same, fit, arrays))
-            if own:
-                self._checked = tuple(arrays)
-            arrays = fit
-        n = self.n
-        return tuple(arrays[:n]), tuple(arrays[n:]), own
+    def _own(self):
+        """Copy the controller's weights and observers into this kernel's arrays."""
+        ctrl = self.ctrl
+        net = ctrl.network
+        if len(net.W) != self.n or len(net.Wo) != self.L:
+            return False
+        params = net.W + net.Wo
+        norms = ctrl._norms(params)       # the reference's figures (cached per array)
+        copies = [np.array(a, dtype=np.float64, order='C') for a in params]
+        if any(a.shape != b.shape for a, b in zip(copies, self._newW + self._newWo)):
+            return False
+        self._norms[:] = norms
+        ctrl.set_parameters(copies)
+        # the numpy step's norm cache reads this kernel's norms, kept current in place
+        ctrl._norm_arrays, ctrl._norm_values = tuple(copies), self._norms
+        self._W, self._Wo = tuple(copies[:self.n]), tuple(copies[self.n:])
+        return True
 
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Return the deep controller's StepResult, or None: run the numpy step."""
         ctrl = self.ctrl
-        args = self.begin(not ctrl.fault and ctrl._observers_ready, q, qdot, x, x_d, xdot_d,
-                          dt, t)
+        self.calls += 1
+        args = (None if ctrl.fault or not ctrl._observers_ready else
+                self.inputs(q, qdot, x, x_d, xdot_d, dt, t, bool(ctrl.learning_enabled)))
         if args is None:
-            return None
-        inp, dt, t, kp = args
-        params = ctrl.parameters()
-        last = self._last
-        if last is not None and all(map(_same, params, last[0])):
-            W, Wo, own = last[1], last[2], True   # the arrays this kernel committed
-            norms = np.array(last[3])
-        else:
-            norms = np.array(ctrl._norms(params))
-            W, Wo, own = self._weights(params)
-        x_hat = ctrl.x_hat
-        if x_hat is not self._x_hat:
-            x_hat = _kernel_array(x_hat)
-        qcmd, J, dx, e_hat, x_hat_new, pots, newW, newWo = self._call(
-            inp, dt, t, kp, bool(ctrl.learning_enabled), W, Wo, norms, x_hat)
-        info = self.info.tolist()
-        code, s1, _, s3, damped, scaled, learned = info[:self.k.INFO_SIZE]
-        if code:
             self.fallbacks += 1
             return None
-        if learned:
-            o, N = self.k.INFO_SIZE, self.n + self.L
-            new = [a if ch else old
-                   for a, old, ch in zip(newW + newWo, params, info[o + N:])]
-            ctrl.set_parameters(new)
-            new_norms = info[o:o + N]
-            ctrl._norm_arrays, ctrl._norm_values = tuple(new), new_norms
-            if own:                   # the new arrays are the kernel's or checked ones
-                self._checked = ctrl._norm_arrays
-                self._last = (self._checked, tuple(new[:self.n]), tuple(new[self.n:]),
-                              new_norms)
-        ctrl.x_hat = self._x_hat = x_hat_new
-        reason = _reason(ctrl, dt, s3, damped, scaled)
-        return StepResult(qcmd, True, Level.WARN if reason else Level.OK, reason, J, dx,
-                          e_hat, kp, pots, s1 / s3 if s3 > 0.0 else math.inf, bool(damped),
-                          bool(scaled), norms, bool(learned))
+        net = ctrl.network
+        W, Wo = self._W, self._Wo
+        if (W is None or not all(map(_same, net.W, W)) or not all(map(_same, net.Wo, Wo))
+                or len(net.W) != self.n or len(net.Wo) != self.L
+                or ctrl._norm_values is not self._norms):
+            if not self._own():
+                self.fallbacks += 1
+                return None
+            W, Wo = self._W, self._Wo
+        x_hat = ctrl.x_hat
+        if x_hat is not self._x_hat:
+            x_hat = self._x_hat = ctrl.x_hat = np.array(x_hat, dtype=np.float64, order='C')
+        inp, out = args
+        self.k.deep_entry(inp, W, Wo, self._newW, self._newWo, self._norms, x_hat, self.cfg(),
+                          out)
+        if out[0]:                        # kernels.I_CODE: FALLBACK, nothing committed
+            self.fallbacks += 1
+            return None
+        return CompiledStepResult(out, self, ctrl.config)
 
 
 def _same(a, b):

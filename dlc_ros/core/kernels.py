@@ -18,7 +18,10 @@ weights, observers) to about 1e-12 over hundreds of steps.
   eq10 / eq261, explicit Euler or bounded (eqB2-eqB4; update_laws);
 - :func:`raise_sigma_min`: eqP1 (controller._raise_sigma_min) for a square J;
 - :func:`deep_step`, :func:`oracle_step`: the common path of
-  pipeline.StepPipeline.step for DeepJacobianController and A0.
+  pipeline.StepPipeline.step for DeepJacobianController and A0;
+- :func:`deep_entry`, :func:`oracle_entry`: what the controllers call, once
+  per step: k_p from the ramp (:func:`kp_at`), the step, and (deep) its
+  commit in place, on one output vector (:func:`out_layout`).
 
 A step the kernel cannot finish as the pipeline would (any ERROR, a J the
 closed form hands to the SVD, eqP1 with m > 3) returns FALLBACK in
@@ -63,8 +66,10 @@ DONE, FALLBACK = 0.0, 1.0
  C_VMAX, C_CMDMAX, C_WMAX, C_DTMAX, C_ETA, C_PERIOD, C_BOUNDED, C_NU, C_KAPPA, C_ELIM, C_AMI,
  C_AMO, C_ATI, C_ATO, C_BMI, C_BMO, C_BTI, C_BTO, C_MODULES, C_FLOOR, C_PHI,
  C_PHISTEPS) = range(34)
+# ... then the k_p schedule (pipeline.StepPipeline.kp_at), read by the fused entries ...
+C_KPI, C_KPF, C_KPDUR, C_KPSTART, C_KPFINAL = range(34, 39)
 #: ... and its length.
-CONFIG_SIZE = 34
+CONFIG_SIZE = 39
 
 # ... and of the info vector a step returns (deep_step: then the n + L new weight
 # norms, then n + L flags, 1 where that array changed).
@@ -840,3 +845,122 @@ def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e
     info[I_S1], info[I_S2], info[I_S3] = sv[0], sv[1], sv[2]
     info[I_DAMPED] = float(damped)
     info[I_CODE] = DONE
+
+
+# The fused entries: one call per step, on arrays the caller keeps (the weights, their
+# norms and the observers, updated in place on a committed step) and one output vector.
+
+#: Slots after the info part of a fused entry's output vector: k_p (out), dt, t and the
+#: learning switch (in, written by the caller).
+O_KP, O_DT, O_T, O_LEARN = range(4)
+
+
+@_jit
+def out_layout(m, p, L, N):
+    """
+    Return the offsets in a fused entry's output vector, and its size.
+
+    (head, qcmd, J, dx, e_hat, pots, x_hat_new, norms, size): the info
+    vector (INFO_SIZE, then N = n + L new norms and N flags) comes first,
+    head + O_KP... the scalars, then qcmd (m,), J (p, m), dx (p,), e_hat
+    (L, p), pots (L + 1,), x_hat_new (L, p) and the pre-step norms (N,).
+    A0 (oracle_entry) is L = N = 0.
+    """
+    head = INFO_SIZE + 2 * N
+    o_q = head + 4
+    o_J = o_q + m
+    o_dx = o_J + p * m
+    o_eh = o_dx + p
+    o_pots = o_eh + L * p
+    o_xh = o_pots + L + 1
+    o_n = o_xh + L * p
+    return head, o_q, o_J, o_dx, o_eh, o_pots, o_xh, o_n, o_n + N
+
+
+@_jit
+def kp_at(t, cfg):
+    """Return k_p at ramp-clock time t, as the pipeline computes it (error_functions.kp_ramp)."""
+    t_ramp = t - cfg[C_KPSTART]
+    if t_ramp < 0.0 and cfg[C_KPFINAL] != 0.0:
+        return cfg[C_KPF]
+    s = min(max(t_ramp / cfg[C_KPDUR], 0.0), 1.0)
+    return (cfg[C_KPF] - cfg[C_KPI]) * (-2.0 * s ** 3.0 + 3.0 * s ** 2.0) + cfg[C_KPI]
+
+
+@_jit
+def _copy_into(dst, src):
+    """Copy the C-order array src into dst (same size) element by element."""
+    a = dst.reshape(dst.size)
+    b = src.reshape(src.size)
+    for k in range(a.shape[0]):
+        a[k] = b[k]
+
+
+@_jit
+def deep_entry(inp, W, Wo, newW, newWo, norms, x_hat, cfg, out):
+    """
+    Run :func:`deep_step` with k_p from the ramp, and commit it in place; one call per step.
+
+    inp = (q, qdot, x, x_d, xdot_d) concatenated; out[head + O_DT],
+    out[head + O_T], out[head + O_LEARN] the step's dt, t and learning
+    switch (:func:`out_layout`); newW, newWo scratch arrays of the weights'
+    shapes.  On DONE the changed weights are copied into W, Wo, their new
+    norms into norms and the new observers into x_hat; on FALLBACK (or
+    inputs of the wrong size) nothing of them is written.
+    """
+    n, L = len(W), len(Wo)
+    N = n + L
+    m = W[0].shape[0]
+    p = W[n - 1].shape[1]
+    head, o_q, o_J, o_dx, o_eh, o_pots, o_xh, o_n, size = out_layout(m, p, L, N)
+    out[I_CODE] = FALLBACK
+    if inp.shape[0] != 2 * m + 3 * p or out.shape[0] != size:
+        return
+    dt, t = out[head + O_DT], out[head + O_T]
+    if not math.isfinite(t):
+        return
+    kp = kp_at(t, cfg)
+    out[head + O_KP] = kp
+    for i in range(N):
+        out[o_n + i] = norms[i]
+    info = out[0:head]
+    deep_step(inp, dt, t, kp, out[head + O_LEARN] != 0.0, W, Wo, norms, x_hat, cfg,
+              out[o_q:o_J], out[o_J:o_dx].reshape((p, m)), out[o_dx:o_eh],
+              out[o_eh:o_pots].reshape((L, p)), out[o_xh:o_n].reshape((L, p)),
+              out[o_pots:o_xh], newW, newWo, info)
+    if info[I_CODE] != DONE:
+        return
+    if info[I_LEARNED] != 0.0:              # commit: the changed arrays and all norms
+        for i in range(n):
+            if info[INFO_SIZE + N + i] != 0.0:
+                _copy_into(W[i], newW[i])
+        for ll in range(L):
+            if info[INFO_SIZE + N + n + ll] != 0.0:
+                _copy_into(Wo[ll], newWo[ll])
+        for i in range(N):
+            norms[i] = info[INFO_SIZE + i]
+    for ll in range(L):
+        for i in range(p):
+            x_hat[ll, i] = out[o_xh + ll * p + i]
+
+
+@_jit
+def oracle_entry(inp, J, cfg, out):
+    """
+    Run :func:`oracle_step` with k_p from the ramp; one call per step.
+
+    The output vector of :func:`out_layout` with L = N = 0 (qcmd, dx, and
+    pots[0] in the e_hat..x_hat_new span).
+    """
+    p, m = J.shape[0], J.shape[1]
+    head, o_q, o_J, o_dx, o_eh, o_pots, o_xh, o_n, size = out_layout(m, p, 0, 0)
+    out[I_CODE] = FALLBACK
+    if inp.shape[0] != 2 * m + 3 * p or out.shape[0] != size:
+        return
+    dt, t = out[head + O_DT], out[head + O_T]
+    if not math.isfinite(t):
+        return
+    kp = kp_at(t, cfg)
+    out[head + O_KP] = kp
+    oracle_step(inp, J, dt, t, kp, cfg, out[o_q:o_J], out[o_dx:o_eh], out[o_pots:o_xh],
+                out[0:head])
