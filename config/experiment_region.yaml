@@ -31,6 +31,11 @@
 #   went from 26.5 % to 100 %; in the quick condition grid every cell improved (camera+tool
 #   2.69 / 2.63 -> 1.47 / 1.82 mm) and none was lost; ROS experiment region (3 laps): last
 #   lap 0.68 mm, 100 % within 1.1 b (32 % at ks 0.001).
+# - learning_error_limit stays 0 (the paper's laws; tracking control: 0.01). From the paper's
+#   initial position with no approach (bench lemniscate_from_initial) these settings converge
+#   (lap 2 0.75 mm; test/test_region_from_initial_position.py); alpha >= 16 loses that start
+#   unless the laws' error is capped at 0.01 m, but the cap made the quick condition grid's
+#   worst cell worse (circle camera+tool 1.82 -> 1.97 mm), so it is off (docs/gains.md 0e).
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
 # - jacobian_sigma_floor 0.15 m/rad (eqP1, controller.py): below it the tracking layers also
