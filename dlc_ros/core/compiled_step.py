@@ -30,6 +30,7 @@ message and latch is the reference's.
 """
 
 import math
+from operator import is_
 import time
 
 import numpy as np
@@ -37,6 +38,7 @@ import numpy as np
 from dlc_ros.contract import Level
 from dlc_ros.core.config import ConfigError, ControllerConfig, CORE_KERNELS
 from dlc_ros.core.pipeline import StepResult
+from dlc_ros.core.safety import as_vector
 
 
 def numba_problem():
@@ -234,11 +236,15 @@ class Kernel:
     """
     Common part of the compiled steps: the config vector, the output layout, warm-up timing.
 
-    A step (:meth:`step`) packs the inputs into one new array (the only
-    conversion: lists, strided, read-only or other dtypes become float64 as
-    step_inputs would make them), allocates one output vector, calls the
-    kernel's fused entry once and wraps the vector in a
-    :class:`CompiledStepResult`.
+    A step (:meth:`step`) allocates one output vector, writes dt, t and the
+    learning switch into it, calls the kernel's ``*_entry_arrays`` once on
+    the five input vectors as given (any float64 1-D arrays: C order,
+    strided or read-only; the kernel checks their lengths and packs them),
+    and wraps the vector in a :class:`CompiledStepResult`.  Inputs of
+    another type (lists, other dtypes) do not match its compiled signature
+    (numba raises TypeError: compiling at a step is disabled); they are
+    converted by :meth:`inputs` and go to the ``*_entry`` on the packed
+    vector, as before.
     """
 
     def __init__(self, ctrl, L=0, N=0):
@@ -256,6 +262,8 @@ class Kernel:
         self._cfg_of, self._cfg = None, None
         #: Steps asked of the kernel, and those it handed back to the numpy step.
         self.calls = self.fallbacks = 0
+        #: Steps whose inputs were converted first (not float64 arrays).
+        self.converted = 0
         t0 = time.perf_counter()
         self.warm_up()
         self.warm_up_seconds = time.perf_counter() - t0
@@ -271,59 +279,102 @@ class Kernel:
         """Call the kernel once with this controller's types (compiles or loads the cache)."""
         raise NotImplementedError
 
-    def inputs(self, q, qdot, x, x_d, xdot_d, dt, t, learning):
-        """
-        Return (inp, out) for the fused entry, or None: not what step_inputs takes as is.
+    def _warm_out(self, learning=0.0):
+        out = np.zeros(self.size)
+        out[self._o_dt], out[self._o_learn] = 0.002, learning
+        return out
 
-        inp = (q, qdot, x, x_d, xdot_d) as one new float64 array: the shapes
-        step_inputs accepts unchanged ((m,), (p,) sequences); anything it
-        would reshape or refuse goes to the numpy step.  out: a new output
-        vector with dt, t and the learning switch written in.
+    @staticmethod
+    def _compile_arrays(entry, tail):
         """
-        m, p = self.m, self.p
+        Compile ``entry`` for any five float64 1-D input arrays and ``tail``; disable compiling.
+
+        The inputs are typed read-only, any layout, so that every float64
+        vector converts to them (numba keeps that conversion); with
+        compiling disabled, another type raises TypeError instead of
+        compiling at a step.
+        """
+        from numba import types
+        vec = types.Array(types.float64, 1, 'A', readonly=True)
+        entry.disable_compile(False)
         try:
-            inp = np.concatenate((q, qdot, x, x_d, xdot_d), dtype=np.float64)
-            if (len(inp) != self._inp_len or len(q) != m or len(qdot) != m
-                    or len(x) != p or len(x_d) != p or inp.ndim != 1):
-                return None
-            out = np.empty(self.size)
+            entry.compile((vec,) * 5 + tuple(tail))
+        finally:
+            entry.disable_compile(True)
+
+    def new_out(self, dt, t, learning):
+        """Return a new output vector with dt, t and the learning switch, or None: not floats."""
+        out = np.empty(self.size)
+        try:
             out[self._o_dt] = dt
             out[self._o_t] = t
         except (TypeError, ValueError):
             return None
         out[self._o_learn] = learning
-        return inp, out
+        return out
+
+    def inputs(self, q, qdot, x, x_d, xdot_d):
+        """
+        Return (q, qdot, x, x_d, xdot_d) as one new float64 array, or None.
+
+        The shapes step_inputs accepts unchanged ((m,), (p,) sequences);
+        anything it would reshape or refuse (None) goes to the numpy step.
+        """
+        m, p = self.m, self.p
+        self.converted += 1
+        try:
+            inp = np.concatenate((q, qdot, x, x_d, xdot_d), dtype=np.float64)
+            if (len(inp) != self._inp_len or len(q) != m or len(qdot) != m
+                    or len(x) != p or len(x_d) != p or inp.ndim != 1):
+                return None
+        except (TypeError, ValueError):
+            return None
+        return inp
 
 
 class OracleKernel(Kernel):
-    """A0's step (KnownJacobianController) in kernels.oracle_entry."""
+    """A0's step (KnownJacobianController) in kernels.oracle_entry_arrays."""
 
     def warm_up(self):
-        """Call oracle_entry once on a zero state."""
+        """Compile (or load) oracle_entry and oracle_entry_arrays; call them on a zero state."""
+        from numba import typeof, types
         self._J_shape = (self.p, self.m)
-        out = np.zeros(self.size)
-        out[self._o_dt] = 0.002
-        self.k.oracle_entry(np.zeros(self._inp_len), np.eye(self.p, self.m), self.cfg(), out)
+        J, cfg, out = np.eye(self.p, self.m), self.cfg(), self._warm_out()
+        mat = types.Array(types.float64, 2, 'A', readonly=True)
+        self._compile_arrays(self.k.oracle_entry_arrays, (mat, typeof(cfg), typeof(out)))
+        z = np.zeros(self.m), np.zeros(self.m), np.zeros(self.p), np.zeros(self.p), \
+            np.zeros(self.p)
+        self.k.oracle_entry_arrays(*z, J, cfg, out)
+        self.k.oracle_entry(np.zeros(self._inp_len), J, cfg, self._warm_out())
 
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Return A0's StepResult, or None: run the numpy step."""
         ctrl = self.ctrl
         self.calls += 1
-        args = None if ctrl.fault else self.inputs(q, qdot, x, x_d, xdot_d, dt, t, 0.0)
-        if args is None:
+        out = None if ctrl.fault else self.new_out(dt, t, 0.0)
+        if out is None:
             self.fallbacks += 1
             return None
-        inp, out = args
-        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.m,):
-            q = inp[:self.m].copy()       # what step_inputs would have made of it
-        # KnownJacobianController.jacobian, its conversions only where needed
+        try:
+            q = as_vector(q, self.m)      # what step_inputs makes of it, for jacobian_fn
+        except (TypeError, ValueError):
+            self.fallbacks += 1
+            return None
         J = ctrl.jacobian_fn(q)
-        if type(J) is not np.ndarray or J.dtype != np.float64 or J.shape != self._J_shape:
-            J = np.asarray(J, dtype=float).reshape(self._J_shape)
-        flags = J.flags
-        if not (flags.c_contiguous and flags.writeable):
-            J = np.array(J, order='C')
-        self.k.oracle_entry(inp, J, self.cfg(), out)
+        try:
+            self.k.oracle_entry_arrays(q, qdot, x, x_d, xdot_d, J, self.cfg(), out)
+        except TypeError:                 # not float64 arrays: convert, as the reference
+            inp = self.inputs(q, qdot, x, x_d, xdot_d)
+            if inp is None:
+                self.fallbacks += 1
+                return None
+            # KnownJacobianController.jacobian, its conversions only where needed
+            if type(J) is not np.ndarray or J.dtype != np.float64 or J.shape != self._J_shape:
+                J = np.asarray(J, dtype=float).reshape(self._J_shape)
+            flags = J.flags
+            if not (flags.c_contiguous and flags.writeable):
+                J = np.array(J, order='C')
+            self.k.oracle_entry(inp, J, self.cfg(), out)
         if out[0]:                        # kernels.I_CODE: FALLBACK
             self.fallbacks += 1
             return None
@@ -365,15 +416,20 @@ class DeepKernel(Kernel):
         super().__init__(ctrl, net.num_modules, self.n + net.num_modules)
 
     def warm_up(self):
-        """Call deep_entry once on copies of the controller's weights at a zero state."""
+        """Compile (or load) deep_entry and deep_entry_arrays; call them on weight copies."""
+        from numba import typeof
         net = self.ctrl.network
-        out = np.zeros(self.size)
-        out[self._o_dt], out[self._o_learn] = 0.002, 1.0
-        self.k.deep_entry(np.zeros(self._inp_len),
-                          tuple([np.array(w, dtype=np.float64, order='C') for w in net.W]),
-                          tuple([np.array(w, dtype=np.float64, order='C') for w in net.Wo]),
-                          self._newW, self._newWo, np.ones(self.N), np.zeros((self.L, self.p)),
-                          self.cfg(), out)
+        W = tuple([np.array(w, dtype=np.float64, order='C') for w in net.W])
+        Wo = tuple([np.array(w, dtype=np.float64, order='C') for w in net.Wo])
+        state = (self._newW, self._newWo, np.ones(self.N), np.zeros((self.L, self.p)),
+                 self.cfg())
+        out = self._warm_out(1.0)
+        self._compile_arrays(self.k.deep_entry_arrays,
+                             [typeof(a) for a in (W, Wo) + state + (out,)])
+        z = np.zeros(self.m), np.zeros(self.m), np.zeros(self.p), np.zeros(self.p), \
+            np.zeros(self.p)
+        self.k.deep_entry_arrays(*z, W, Wo, *state, out)
+        self.k.deep_entry(np.zeros(self._inp_len), W, Wo, *state, self._warm_out(1.0))
 
     def _own(self):
         """Copy the controller's weights and observers into this kernel's arrays."""
@@ -397,14 +453,14 @@ class DeepKernel(Kernel):
         """Return the deep controller's StepResult, or None: run the numpy step."""
         ctrl = self.ctrl
         self.calls += 1
-        args = (None if ctrl.fault or not ctrl._observers_ready else
-                self.inputs(q, qdot, x, x_d, xdot_d, dt, t, bool(ctrl.learning_enabled)))
-        if args is None:
+        out = (None if ctrl.fault or not ctrl._observers_ready else
+               self.new_out(dt, t, bool(ctrl.learning_enabled)))
+        if out is None:
             self.fallbacks += 1
             return None
         net = ctrl.network
         W, Wo = self._W, self._Wo
-        if (W is None or not all(map(_same, net.W, W)) or not all(map(_same, net.Wo, Wo))
+        if (W is None or not all(map(is_, net.W, W)) or not all(map(is_, net.Wo, Wo))
                 or len(net.W) != self.n or len(net.Wo) != self.L
                 or ctrl._norm_values is not self._norms):
             if not self._own():
@@ -414,17 +470,22 @@ class DeepKernel(Kernel):
         x_hat = ctrl.x_hat
         if x_hat is not self._x_hat:
             x_hat = self._x_hat = ctrl.x_hat = np.array(x_hat, dtype=np.float64, order='C')
-        inp, out = args
-        self.k.deep_entry(inp, W, Wo, self._newW, self._newWo, self._norms, x_hat, self.cfg(),
-                          out)
+        c = ctrl.config
+        cfg = self._cfg if c is self._cfg_of else self.cfg()
+        try:
+            self.k.deep_entry_arrays(q, qdot, x, x_d, xdot_d, W, Wo, self._newW, self._newWo,
+                                     self._norms, x_hat, cfg, out)
+        except TypeError:                 # not float64 arrays: convert, as the reference
+            inp = self.inputs(q, qdot, x, x_d, xdot_d)
+            if inp is None:
+                self.fallbacks += 1
+                return None
+            self.k.deep_entry(inp, W, Wo, self._newW, self._newWo, self._norms, x_hat, cfg,
+                              out)
         if out[0]:                        # kernels.I_CODE: FALLBACK, nothing committed
             self.fallbacks += 1
             return None
-        return CompiledStepResult(out, self, ctrl.config)
-
-
-def _same(a, b):
-    return a is b
+        return CompiledStepResult(out, self, c)
 
 
 def warm_cache(hidden_sizes=((24, 24, 24),)):

@@ -964,3 +964,43 @@ def oracle_entry(inp, J, cfg, out):
     out[head + O_KP] = kp
     oracle_step(inp, J, dt, t, kp, cfg, out[o_q:o_J], out[o_dx:o_eh], out[o_pots:o_xh],
                 out[0:head])
+
+
+@_jit
+def _packed(q, qdot, x, x_d, xdot_d, m, p):
+    """Return (q, qdot, x, x_d, xdot_d) as one new array, or an empty one: a wrong length."""
+    if (q.shape[0] != m or qdot.shape[0] != m or x.shape[0] != p or x_d.shape[0] != p
+            or xdot_d.shape[0] != p):
+        return np.empty(0)
+    inp = np.empty(2 * m + 3 * p)
+    for i in range(m):
+        inp[i] = q[i]
+        inp[m + i] = qdot[i]
+    o = 2 * m
+    for i in range(p):
+        inp[o + i] = x[i]
+        inp[o + p + i] = x_d[i]
+        inp[o + 2 * p + i] = xdot_d[i]
+    return inp
+
+
+@_jit
+def deep_entry_arrays(q, qdot, x, x_d, xdot_d, W, Wo, newW, newWo, norms, x_hat, cfg, out):
+    """:func:`deep_entry` on the five input vectors (any float64 1-D arrays) as given."""
+    n = len(W)
+    inp = _packed(q, qdot, x, x_d, xdot_d, W[0].shape[0], W[n - 1].shape[1])
+    if inp.shape[0] == 0:
+        out[I_CODE] = FALLBACK
+        return
+    deep_entry(inp, W, Wo, newW, newWo, norms, x_hat, cfg, out)
+
+
+@_jit
+def oracle_entry_arrays(q, qdot, x, x_d, xdot_d, J, cfg, out):
+    """:func:`oracle_entry` on the five input vectors and J (any float64 arrays) as given."""
+    p, m = J.shape[0], J.shape[1]
+    inp = _packed(q, qdot, x, x_d, xdot_d, m, p)
+    if inp.shape[0] == 0:
+        out[I_CODE] = FALLBACK
+        return
+    oracle_entry(inp, J, cfg, out)
