@@ -22,6 +22,14 @@ a full collection of numba's and the controllers' objects lands in some
 timed steps (a few ms).  The deep controller is
 also timed by dlc_ros.bench.core_step (the core's own micro-benchmark,
 teacher plant).
+
+References timed in the same loop, right after each numba step (so that
+the glue around the kernel shows as a difference and a ratio whatever the
+machine's load): ``kernel``, the compiled entry alone (the call the step
+makes, on copies of the controller's state: compiled_step.Kernel.probe);
+``empty``, an empty numba function called with the same arguments (the
+cost of passing them); ``python``, an empty Python function called with
+the step's seven arguments.  numba step - kernel is the Python around it.
 """
 
 import gc
@@ -50,7 +58,7 @@ class _Lane:
         self.kernel = self.ctrl.select_kernel(kernel)
         self.ctrl.reset(self.x0)
         self.qdot = np.zeros(len(self.idx))
-        self.samples, self.cpu = [], []
+        self.samples, self.cpu, self.refs = [], [], {}
 
     def step(self, t, dt, keep):
         w = 2.0 * np.pi / 4.0
@@ -59,23 +67,58 @@ class _Lane:
         q, idx = self.q, self.idx
         x = self.arm.tool0_position(q)
         self.J_now = self.arm.position_jacobian(q)[:, idx]
+        qc = q[idx]
         c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
-        res = self.ctrl.step(q[idx], self.qdot, x, x_d, xdot_d, dt, t)
+        res = self.ctrl.step(qc, self.qdot, x, x_d, xdot_d, dt, t)
         t1, c1 = time.perf_counter_ns(), time.thread_time_ns()
         if keep:
             self.samples.append((t1 - t0) * 1e-9)
             self.cpu.append((c1 - c0) * 1e-9)
+        fast = self.ctrl._fast
+        if fast is not None and self.kernel == 'numba':
+            self._references(fast, (qc, self.qdot, x, x_d, xdot_d, dt, t), keep)
         self.qdot = res.qdot
         q[idx] += dt * self.qdot
+
+    def _references(self, fast, step_args, keep):
+        entry, args = fast.probe(*step_args)
+        empty = _empty_numba()
+        t0 = time.perf_counter_ns()
+        entry(*args)
+        t1 = time.perf_counter_ns()
+        empty(*args)
+        t2 = time.perf_counter_ns()
+        _empty_python(*step_args)
+        t3 = time.perf_counter_ns()
+        if keep:
+            for key, ns in (('kernel', t1 - t0), ('empty', t2 - t1), ('python', t3 - t2)):
+                self.refs.setdefault(key, []).append(ns * 1e-9)
 
     def figures(self):
         out = timing_figures(self.samples)
         out.update({f'cpu_{k}': v for k, v in timing_figures(self.cpu).items()
                     if k.endswith('_us')})
+        for key, samples in self.refs.items():
+            out[f'{key}_median_us'] = timing_figures(samples)['median_us']
         out['kernel'] = self.kernel
         fast = self.ctrl._fast
         out['fallback_steps'] = fast.fallbacks if fast is not None else None
         return out
+
+
+def _empty_python(*args):
+    return None
+
+
+_EMPTY = []
+
+
+def _empty_numba():
+    """Return an empty numba function (compiled per argument types on its first calls)."""
+    if not _EMPTY:
+        from numba import njit
+        _EMPTY.append(njit(_empty_python))
+    return _EMPTY[0]
 
 
 def time_controller(name, steps=3000, warmup=200, dt=0.002, log=print, robot='ur5e',
@@ -114,6 +157,12 @@ def run(controllers=NAMES, steps=3000, log=print, robot='ur5e'):
             log(f'  {name:22s} {kernel:5s} median {fig["median_us"]:7.1f} us, p99 '
                 f'{fig["p99_us"]:7.1f} us (CPU median {fig["cpu_median_us"]:6.1f} us); '
                 f'load average {load:.2f}')
+            if 'kernel_median_us' in fig:
+                log(f'  {"":22s}       references in the same loop (medians): the kernel call '
+                    f'alone {fig["kernel_median_us"]:.1f} us, an empty numba call with its '
+                    f'arguments {fig["empty_median_us"]:.2f} us, an empty Python call '
+                    f'{fig["python_median_us"]:.2f} us; Python around the kernel '
+                    f'{fig["median_us"] - fig["kernel_median_us"]:.1f} us')
     try:
         from dlc_ros.bench import core_step
     except ImportError as exc:

@@ -52,6 +52,18 @@ def core_table(core):
                    'numba p99 us', 'numba / numpy', 'numpy CPU median / p99 us', '',
                    'numba CPU median / p99 us', ''), rows,
                   ('s', '.1f', '.1f', '.1f', '.1f', '.3f', '.1f', '.1f', '.1f', '.1f'))
+    refs = [[name] + [figs['numba'].get(k) for k in (
+        'median_us', 'kernel_median_us', 'empty_median_us', 'python_median_us')]
+        + [figs['numba']['median_us'] - figs['numba']['kernel_median_us'],
+           figs['numba']['kernel_median_us'] / figs['numba']['median_us']]
+        for name, figs in core['controllers'].items()
+        if 'kernel_median_us' in figs.get('numba', {})]
+    if refs:
+        text += '\n\nThe numba step against references timed in the same loop (medians, us):\n'
+        text += render(('controller step', 'numba step', 'kernel call alone',
+                        'empty numba call, same arguments', 'empty Python call',
+                        'Python around the kernel', 'kernel / step'), refs,
+                       ('s', '.1f', '.1f', '.2f', '.2f', '.1f', '.2f'))
     if 'loadavg' in core:
         text += '\nload average (1, 5, 15 min) at the end: ' + ', '.join(
             f'{v:.2f}' for v in core['loadavg'])

@@ -382,6 +382,12 @@ class OracleKernel(Kernel):
         res.jacobian = J
         return res
 
+    def probe(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """Return (entry, args): the kernel call a step makes, on a fresh output (benchmarks)."""
+        return self.k.oracle_entry_arrays, (q, qdot, x, x_d, xdot_d,
+                                            self.ctrl.jacobian_fn(q), self.cfg(),
+                                            self.new_out(dt, t, 0.0))
+
 
 class _OracleResult(CompiledStepResult):
     """A0's result: the true J given to the step, no modules, no weights."""
@@ -486,6 +492,20 @@ class DeepKernel(Kernel):
             self.fallbacks += 1
             return None
         return CompiledStepResult(out, self, c)
+
+    def probe(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """
+        Return (entry, args): the kernel call a step makes, on copies of the state (benchmarks).
+
+        The copies are the controller's current weights, norms and
+        observers (the call commits into them, not into the controller).
+        """
+        ctrl = self.ctrl
+        copies = [np.array(a, order='C') for a in ctrl.network.W + ctrl.network.Wo]
+        return self.k.deep_entry_arrays, (
+            q, qdot, x, x_d, xdot_d, tuple(copies[:self.n]), tuple(copies[self.n:]),
+            self._newW, self._newWo, np.array(self._norms), np.array(ctrl.x_hat, order='C'),
+            self.cfg(), self.new_out(dt, t, bool(ctrl.learning_enabled)))
 
 
 def warm_cache(hidden_sizes=((24, 24, 24),)):
