@@ -70,6 +70,7 @@ from std_srvs.srv import Trigger
 
 from dlc_ros import contract
 from dlc_ros.cli import parse
+from dlc_ros.recording.tap import Tap
 from dlc_ros.ros import markers as mk
 from dlc_ros.ros.diagnostics import unit_key
 from dlc_ros.ros import topics
@@ -111,6 +112,15 @@ class SimNode(Node):
         self._pub_pose = topics.publisher(self, contract.POSE)
         self._pub_clock = topics.publisher(self, contract.CLOCK)
         self._pub_jac = topics.publisher(self, contract.SIM_JACOBIAN)
+        self._tap = None
+        if self.p['record_tap']:  # the per-period topics recorded in-process; the tap
+            # counts as one subscription of each (lockstep_start_subscribers included)
+            self._tap = Tap(self.p['record_tap'])
+            self._pub_js, self._pub_pose, self._pub_clock, self._pub_jac = (
+                self._tap.wrap(pub, topic.msg_type, self) for pub, topic in (
+                    (self._pub_js, contract.JOINT_STATES), (self._pub_pose, contract.POSE),
+                    (self._pub_clock, contract.CLOCK),
+                    (self._pub_jac, contract.SIM_JACOBIAN)))
         self._pub_diag = topics.publisher(self, contract.DIAGNOSTICS)
         self._pub_markers = topics.publisher(self, contract.SIM_MARKERS)
         self._markers = SimMarkers(self.sim.robot, self.p['marker_trail_length'])
@@ -299,6 +309,13 @@ class SimNode(Node):
                     f'within {END_ACK_TIMEOUT:g} s')
                 return
 
+    def destroy_node(self):
+        """Finish the tap file (record_tap), then destroy the node."""
+        if self._tap is not None:
+            self._tap.close()
+            self._tap = None
+        return super().destroy_node()
+
     def _on_reset(self, request, response):
         self.sim.initial_positions = np.asarray(self.p['initial_positions'], dtype=float)
         steps = self.sim.step_count
@@ -314,10 +331,11 @@ class SimNode(Node):
         # A per-period message goes out only to matched subscriptions: every output is
         # volatile, so a subscription joining later gets the next period's either way,
         # and an unread DDS write costs as much as the rest of the period's Python.
+        # The controller's inputs (pose, Jacobian, joint state) go first and the rest
+        # (/clock, markers) after: with a recorder every write to it costs this process
+        # ~40-80 us, which then overlaps with the controller's step instead of delaying it.
         sim, msgs = self.sim, self._msgs
         t_ns = sim.step_count * self._period_ns
-        if self._pub_clock.get_subscription_count():
-            self._pub_clock.publish(msgs.fill_clock(t_ns))
         last = self.p['joint_state_last']
         if not last:
             self._publish_joint_state(t_ns)
@@ -333,6 +351,8 @@ class SimNode(Node):
             self._pub_jac.publish(msgs.fill_jacobian(sim.jacobian()))
         if last:    # the controller steps on the joint state: the rest of the step is there
             self._publish_joint_state(t_ns)
+        if self._pub_clock.get_subscription_count():
+            self._pub_clock.publish(msgs.fill_clock(t_ns))
         if (self._marker_gate.due(t_ns) and self._pub_markers.get_subscription_count()):
             self._pub_markers.publish(self._markers.build(sm.stamp(t_ns), sim.q,
                                                           sim.true_point_position,

@@ -96,6 +96,10 @@ SIM_PARAMS = (
       'publish /joint_states after the pose and /sim/jacobian of the same step, so a '
       'controller stepping on the joint state has them already (false: joint state '
       'first; docs/realtime.md)', None, None, True),
+    P('record_tap', 'string', '',
+      'spool file where the node itself records /joint_states, the pose, /clock and '
+      '/sim/jacobian, for a recorder run with --tapped/--merge; empty: off '
+      '(dlc_ros.recording.tap, docs/realtime.md)', None, None, True),
     P('diagnostics_period', 'double', 0.5, 'period of /diagnostics (s, wall clock)',
       0.05, 10.0, False),
     P('marker_rate', 'double', 30.0,

@@ -24,7 +24,10 @@ session, and the suite first measures the rclpy floor, a two-process
 JointState ping-pong (dlc_ros.bench.pingpong), to read the latency against.
 Options (``Settings``): the executor of every process (``--executor``),
 the controller's ``diagnostics_decimation``, the simulator's
-``joint_state_last``, a CPU hog (one busy process per core) and cProfile
+``joint_state_last``, the recorder's scheduling class (``other`` by
+default, as the executable), a scheduling class for the controller and the
+simulator (``loop_scheduling``, e.g. ``fifo:50``: what a real-time setup
+does), a CPU hog (one busy process per core) and cProfile
 of the controller and simulator processes (``profile_dir``).
 
 Figures only; the ROS domain is the caller's ROS_DOMAIN_ID or a free one.
@@ -46,7 +49,9 @@ from dlc_ros import contract
 from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.pretrained import pretrained_weights
 from dlc_ros.core.config import ControllerConfig
+from dlc_ros.recording.tap import tapped_topics
 from dlc_ros.ros.domain import ros_domain
+from dlc_ros.ros import scheduling
 from dlc_ros.ros.executors import DEFAULT_EXECUTOR, make_executor
 from dlc_ros.trajectory import shapes
 
@@ -73,6 +78,9 @@ class Settings:
     joint_state_last: bool = True     # sim: joint state published after pose / jacobian
     hog: bool = False                 # one busy process per core during the run
     profile_dir: str = ''             # cProfile the controller and sim into this folder
+    recorder_scheduling: str = 'other'  # recorder --scheduling (dlc_ros.ros.scheduling)
+    loop_scheduling: str = ''         # controller + sim class, e.g. 'fifo:50' ('' = inherited)
+    record_tap: bool = False          # recording: controller and sim tap their per-step topics
 
 
 def _start(module, *args, ros=(), profile='', log_dir=None):
@@ -120,7 +128,21 @@ class _Probe:
 
 
 def _session(mode, record, seconds, warmup, weights, rate, settings, startup_timeout=60.0):
-    """Run one pipeline session; return the probe's (states, commands) in the window."""
+    """
+    Run one pipeline session; return the probe's (states, commands) in the window.
+
+    With ``settings.loop_scheduling`` the whole session runs in that class:
+    the probe (its thread and DDS threads: a probe left behind a real-time
+    controller would see the state and the command together) and every node
+    but the recorder, which sets its own ``--scheduling``.
+    """
+    with scheduling.within(settings.loop_scheduling):
+        return _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
+                                 startup_timeout)
+
+
+def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
+                      startup_timeout):
     import rclpy
     from rclpy.context import Context
     home = [float(v) for v in shapes.PAPER_HOME_POSITION]
@@ -140,19 +162,28 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
             ex = ('--executor', settings.executor)
             prof = settings.profile_dir
             tag = f'{mode}{"_recording" if record else ""}'
+            tap = record and settings.record_tap
+            tap_files = {k: os.path.join(tmp, f'{k}.tap') for k in ('controller', 'sim')}
             if record:
                 # under the EventsExecutor the recorder's spin_once failed ('SystemError:
                 # null argument to internal routine'): it keeps its default executor then
                 rec_ex = () if settings.executor == 'events' else ex
+                taps = ()
+                if settings.record_tap:  # the per-step topics recorded in-process
+                    taps = ('--tapped', *tapped_topics(), '--merge', tap_files['controller'],
+                            tap_files['sim'])
                 procs.append(_start('dlc_ros.recording.recorder_node', '--output',
-                                    os.path.join(tmp, 'run.mcap'), *rec_ex, log_dir=tmp))
+                                    os.path.join(tmp, 'run.mcap'), *rec_ex, '--scheduling',
+                                    settings.recorder_scheduling, *taps, log_dir=tmp))
             procs.append(_start('dlc_ros.nodes.controller_node', *ex, log_dir=tmp, ros=(
                 f'weights_file:={weights}', 'variant:=tracking', 'kp_initial:=10.0',
-                'kp_final:=10.0', f'diagnostics_decimation:={settings.diagnostics_decimation}'),
+                'kp_final:=10.0', f'diagnostics_decimation:={settings.diagnostics_decimation}',
+                *([f'record_tap:={tap_files["controller"]}'] if tap else [])),
                 profile=os.path.join(prof, f'controller_{tag}.prof') if prof else ''))
             procs.append(_start('sim_bridge.sim_node', *ex, log_dir=tmp, ros=(
                 f'mode:={mode}', f'publish_rate:={float(rate)}',
-                f'joint_state_last:={str(settings.joint_state_last).lower()}'),
+                f'joint_state_last:={str(settings.joint_state_last).lower()}',
+                *([f'record_tap:={tap_files["sim"]}'] if tap else [])),
                 profile=os.path.join(prof, f'sim_{tag}.prof') if prof else ''))
             # published once the controller (and the recorder) subscribed: the
             # controller's subscription is volatile
@@ -184,7 +215,7 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
                 p.send_signal(2)     # SIGINT: a clean exit, so cProfile writes its file
             for p in procs:
                 try:
-                    p.wait(timeout=10.0)
+                    p.wait(timeout=30.0)    # the recorder merges the taps at its stop
                 except subprocess.TimeoutExpired:
                     p.kill()
             rclpy.try_shutdown(context=ctx)
@@ -291,6 +322,9 @@ def profile_summary(path, top=12):
 def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=True):
     """Return the pipeline figures (dict); raises RuntimeError if it cannot start."""
     settings = settings or Settings()
+    for sched in (settings.recorder_scheduling, settings.loop_scheduling):
+        if sched:
+            scheduling.parse(sched)  # ValueError names a bad class
     if settings.profile_dir:
         os.makedirs(settings.profile_dir, exist_ok=True)
     weights = pretrained_weights(ControllerConfig.tracking(), log=log)
@@ -301,7 +335,9 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
     try:
         if floor:
             from dlc_ros.bench import pingpong
-            out['pingpong'] = pp = pingpong.run(settings.executor, pings=int(rate * seconds))
+            with scheduling.within(settings.loop_scheduling):  # the floor in the same class
+                out['pingpong'] = pp = pingpong.run(settings.executor,
+                                                    pings=int(rate * seconds))
             log(f'  rclpy ping-pong ({settings.executor}): round trip median '
                 f'{pp.get("median_us", float("nan")):.0f} us, p99 '
                 f'{pp.get("p99_us", float("nan")):.0f} us; load {_load()}')

@@ -22,6 +22,7 @@ from dlc_ros.contract import (COMMANDS, DESIRED, DIAGNOSTICS, estimated_error, J
                               LEARNING_STATE, LEARNING_STATE_STAMPED, POSE, SIM_JACOBIAN,
                               Status, TRACKING_ERROR, TRAJECTORY)
 from dlc_ros.nodes.controller_markers import ControllerMarkers
+from dlc_ros.recording.tap import Tap
 from dlc_ros.ros import cdr
 from dlc_ros.ros.qos import (incompatible_qos_callbacks, OUTPUT_QOS, SENSOR_QOS,
                              trajectory_sub_qos)
@@ -66,6 +67,17 @@ class ControllerIO:
         self.state = node.create_publisher(Float64MultiArray, LEARNING_STATE, OUTPUT_QOS)
         self.state_stamped = node.create_publisher(JointState, LEARNING_STATE_STAMPED,
                                                    OUTPUT_QOS)
+        self.tap = None
+        if node.p['record_tap']:  # the per-step outputs recorded in-process
+            tap = self.tap = Tap(node.p['record_tap'])
+            self.cmd = tap.wrap(self.cmd, COMMANDS.msg_type, node)
+            self.desired = tap.wrap(self.desired, DESIRED.msg_type, node)
+            self.error = tap.wrap(self.error, TRACKING_ERROR.msg_type, node)
+            self.estimated = [tap.wrap(pub, estimated_error(i + 1).msg_type, node)
+                              for i, pub in enumerate(self.estimated)]
+            self.state = tap.wrap(self.state, LEARNING_STATE.msg_type, node)
+            self.state_stamped = tap.wrap(self.state_stamped, LEARNING_STATE_STAMPED.msg_type,
+                                          node)
         self.markers = ControllerMarkers(node)
         self.diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS, OUTPUT_QOS)
         # raw: decoded here (dlc_ros.ros.cdr), no rclpy message built per state
@@ -199,6 +211,12 @@ class ControllerIO:
             if stamped:
                 self.state_stamped.publish(self._stamped_cdr.fill(sec, nanosec, values))
         self.markers.on_step(stamp, None, x_d, res.jacobian, res.tracking_error)
+
+    def close_tap(self):
+        """Finish the tap file (record_tap) after the last command."""
+        if self.tap is not None:
+            self.tap.close()
+            self.tap = None
 
     def publish_diagnostics(self, msg):
         """Publish a DiagnosticArray."""

@@ -418,6 +418,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
                   file=sys.stderr)
         if self.p['autosave_path']:
             self.save_weights()
+        self.io.close_tap()
 
     def destroy_node(self):
         """Command zero velocity, then destroy the node."""

@@ -90,6 +90,11 @@ class McapSink:
         return len(self._queue)
 
     @property
+    def closed(self):
+        """Tell whether :meth:`close` was called."""
+        return self._closed
+
+    @property
     def error(self):
         """Return the exception that stopped the writer, or None."""
         return self._error

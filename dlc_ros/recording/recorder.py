@@ -19,6 +19,7 @@ profiles are stored in the channel metadata (``offered_qos_profiles``).
 """
 
 from dataclasses import dataclass
+import fnmatch
 import threading
 import time
 
@@ -28,6 +29,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from dlc_ros.recording import msgdefs
 from dlc_ros.recording import qos_yaml
 from dlc_ros.recording.mcap_sink import McapSink
+from dlc_ros.recording.tap import read_spool
 
 
 @dataclass
@@ -48,7 +50,7 @@ class Recorder:
 
     def __init__(self, node, output, topics=None, metadata=None, compression='zstd',
                  chunk_size=1 << 20, flush_period=1.0, discovery_period=0.5, depth=1000,
-                 include_hidden=False):
+                 include_hidden=False, exclude=()):
         self._node = node
         self.output = str(output)
         self._wanted = None if not topics else {t if t.startswith('/') else '/' + t
@@ -59,6 +61,8 @@ class Recorder:
         self._discovery_period = discovery_period
         self._depth = depth
         self._include_hidden = include_hidden
+        # topics (or fnmatch patterns) a node records itself (dlc_ros.recording.tap)
+        self._exclude = {t if t.startswith('/') else '/' + t for t in exclude}
         self._sink = None
         self._lock = threading.Lock()
         self._subs = {}  # topic -> subscription
@@ -94,6 +98,25 @@ class Recorder:
     def add_metadata(self, name, values):
         """Write a metadata record now (e.g. the lap timing once it is known)."""
         self._sink.add_metadata(name, values)
+
+    def merge(self, path):
+        """
+        Copy every message of a node's tap spool (dlc_ros.recording.tap) into this recording.
+
+        Its channels keep their schema and offered QoS; the messages count
+        as received and written.  Return (messages copied, spool complete).
+        """
+        channels, messages, complete = read_spool(path)
+        ids = {}
+        for cid, meta in channels.items():
+            ids[cid] = self._sink.add_channel(meta['topic'], meta['type'], meta['definition'],
+                                              meta['qos'], meta.get('type_hash'))
+            self._types[meta['topic']] = meta['type']
+            self._received.setdefault(meta['topic'], 0)
+        for cid, log_time, publish_time, data in messages:
+            self._sink.put(ids[cid], log_time, publish_time, data)
+            self._received[channels[cid]['topic']] += 1
+        return len(messages), complete
 
     def stop(self):
         """Stop subscribing, write everything received, finish the file; return counts."""
@@ -143,7 +166,8 @@ class Recorder:
             return dict(self._last_rx)
 
     def _wants(self, topic):
-        if topic in self._subs or topic in self._skipped:
+        if topic in self._subs or topic in self._skipped or any(
+                fnmatch.fnmatchcase(topic, pattern) for pattern in self._exclude):
             return False
         if self._wanted is not None:
             return topic in self._wanted

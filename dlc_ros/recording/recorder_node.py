@@ -5,6 +5,7 @@ Record topics to MCAP (executable ``recorder``).
 
     recorder --output RUN.mcap [--topics /a /b ...] [--metadata key=value ...]
              [--compression zstd|lz4|none] [--chunk-size BYTES] [--flush-period S]
+             [--scheduling batch|other|idle|fifo:N] [--tapped TOPIC ...] [--merge SPOOL ...]
 
 Without ``--topics`` every topic discovered is recorded, also ones that
 appear later.  SIGINT/SIGTERM finish the file (summary, statistics) and print
@@ -15,7 +16,11 @@ acknowledged (queued in its readers) but not yet taken; stopping at once
 lost them (issue 17).  A write error (a full disk)
 ends the recording: one ERROR, the file stays readable up to the last flush,
 exit code 1.  ``--metadata`` pairs go into a
-metadata record named ``dlc_ros``.
+metadata record named ``dlc_ros``.  ``--tapped`` topics are left to their
+nodes' in-process taps (parameter ``record_tap``, dlc_ros.recording.tap) and
+their ``--merge`` spools copied in at the stop.  ``--scheduling batch`` (SCHED_BATCH)
+keeps the recorder's wake-ups from preempting the control loop
+(dlc_ros.ros.scheduling).
 """
 
 import argparse
@@ -29,6 +34,8 @@ from rclpy.signals import SignalHandlerOptions
 from dlc_ros.cli import parse
 from dlc_ros.recording.mcap_sink import COMPRESSION
 from dlc_ros.recording.recorder import Recorder
+from dlc_ros.recording.tap import read_spool, TapError
+from dlc_ros.ros import scheduling
 from dlc_ros.ros.executors import add_executor_argument, make_executor
 from dlc_ros.ros.spin import freeze_heap, spin_until_stopped, StopOnSignal
 
@@ -58,6 +65,16 @@ def build_parser():
     parser.add_argument('--drain-limit', type=float, default=10.0,
                         help='at most this long, s (default 10)')
     add_executor_argument(parser)
+    parser.add_argument('--scheduling', default='other', metavar='CLASS',
+                        help='Linux scheduling class of the process: other (default), batch '
+                        '(same CPU share, but its wake-ups never preempt the control loop), '
+                        'idle, or fifo:N (dlc_ros.ros.scheduling, docs/realtime.md)')
+    parser.add_argument('--tapped', nargs='+', default=[], metavar='TOPIC',
+                        help='topics (fnmatch patterns) not to subscribe: their nodes record '
+                        'them in-process (record_tap, dlc_ros.recording.tap)')
+    parser.add_argument('--merge', nargs='+', default=[], metavar='SPOOL',
+                        help='tap spools copied into the recording at the stop, once their '
+                        'nodes closed them (at most --drain-limit s)')
     parser.add_argument('--include-hidden', action='store_true',
                         help='also record hidden topics (a name part starting with _)')
     return parser
@@ -136,6 +153,33 @@ def drain(executor, recorder, quiet, limit):
     return sum(counts.values()) - start
 
 
+def merge_taps(recorder, paths, limit, stream=sys.stderr):
+    """
+    Copy the tap spools into the recording, each once its node closed it.
+
+    A node closes its tap when it is destroyed, i.e. around the recorder's
+    own stop: wait at most ``limit`` s in all for the end records; a spool
+    still open then is copied as far as it is written, with a warning.
+    """
+    deadline = time.monotonic() + limit
+    for path in paths:
+        while True:
+            try:
+                done = read_spool(path)[2]
+            except (OSError, TapError):
+                done = False
+            if done or time.monotonic() >= deadline:
+                break
+            time.sleep(0.1)
+        try:
+            count, complete = recorder.merge(path)
+        except (OSError, TapError) as exc:
+            print(f'recorder: warning: tap {path} not merged: {exc}', file=stream)
+            continue
+        state = '' if complete else ' (not closed by its node: copied up to its last write)'
+        print(f'recorder: merged {count} messages from tap {path}{state}', file=stream)
+
+
 def stop_on_failure(node, recorder, output):
     """Timer: after a write error (a full disk) log one ERROR and end the node."""
     if recorder.failure is None or not node.context.ok():
@@ -154,6 +198,15 @@ def main(argv=None):
     except ValueError as exc:
         print(f'recorder: {exc}', file=sys.stderr)
         return 2
+    try:
+        scheduling.parse(args.scheduling)
+    except ValueError as exc:
+        print(f'recorder: {exc}', file=sys.stderr)
+        return 2
+    # before rclpy.init: the middleware's threads inherit the class
+    refused = scheduling.apply(args.scheduling)
+    if refused:
+        print(f'recorder: {refused}; running in the default class', file=sys.stderr)
     # own signal handling: the context must stay valid to drain the subscriptions
     rclpy.init(args=['recorder', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     stop = StopOnSignal()
@@ -161,7 +214,8 @@ def main(argv=None):
     recorder = Recorder(node, args.output, topics=args.topics,
                         metadata={'dlc_ros': metadata} if metadata else None,
                         compression=args.compression, chunk_size=args.chunk_size,
-                        flush_period=args.flush_period, include_hidden=args.include_hidden)
+                        flush_period=args.flush_period, include_hidden=args.include_hidden,
+                        exclude=args.tapped)
     # drain: one wake-up takes every queued message of a topic (lean executor)
     executor = make_executor(args.executor, drain=True)
     executor.add_node(node)
@@ -180,6 +234,8 @@ def main(argv=None):
             if drained:
                 print(f'recorder: took {drained} queued messages after the stop',
                       file=sys.stderr)
+        if recorder.started and recorder.failure is None:
+            merge_taps(recorder, args.merge, args.drain_limit)
     except (OSError, ValueError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
         code = 1

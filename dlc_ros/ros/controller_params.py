@@ -84,6 +84,11 @@ NODE_SPECS = (
       'publish desired_position, tracking_error, estimated_error/l* and learning_state '
       'every N-th step (the command every step); 1 keeps recordings complete, larger N '
       'saves CPU per step (docs/realtime.md)', 1, 1000),
+    P('record_tap', 'string', '',
+      'spool file where the node itself records its per-step outputs (command, '
+      'desired_position, tracking_error, estimated_error/l*, learning_state*), for a '
+      'recorder run with --tapped/--merge; empty: off (dlc_ros.recording.tap, '
+      'docs/realtime.md)', read_only=True),
     P('publish_diagnostics_rate', 'double', 2.0, 'rate of /diagnostics, Hz', 0.1, 100.0,
       read_only=True),
     P('watchdog_rate', 'double', 20.0, 'rate of the stale-input watchdog, Hz', 1.0, 1000.0,

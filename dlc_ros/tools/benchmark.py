@@ -15,7 +15,8 @@ Suites (default: all that are available):
   latency and the states without a command in realtime mode, each with the
   load average (dlc_ros.bench.pipeline; options ``--executor``,
   ``--diagnostics-decimation``, ``--joint-state-first``, ``--hog``,
-  ``--profile``, docs/realtime.md);
+  ``--recorder-scheduling``, ``--loop-scheduling``, ``--record-tap``, ``--profile``,
+  docs/realtime.md);
 - ``sweep`` (only when named): learning gain x leakage x prior seed x
   trajectory x controller grid in a pool of ``--workers`` processes, JSON,
   tables, heat map and learning curves in ``--out`` and the gain rule's
@@ -112,6 +113,16 @@ def _parser():
                    help="controller's diagnostics_decimation (default 1: every step)")
     g.add_argument('--joint-state-first', action='store_true',
                    help='simulator publishes the joint state before the pose (the old order)')
+    g.add_argument('--recorder-scheduling', default='other', metavar='CLASS',
+                   help="the recorder's --scheduling: other (default, as the executable), "
+                        'batch, idle or fifo:N')
+    g.add_argument('--loop-scheduling', default='', metavar='CLASS',
+                   help='scheduling class of the controller and simulator processes, e.g. '
+                        'fifo:50 (SCHED_FIFO, needs root or an rtprio limit); default: '
+                        "this process's")
+    g.add_argument('--record-tap', action='store_true',
+                   help='with recording, the controller and simulator record their per-step '
+                        'topics in-process (record_tap) and the recorder merges them')
     g.add_argument('--hog', action='store_true',
                    help='run the pipeline suite next to one busy process per core')
     g.add_argument('--profile', metavar='DIR', default='',
@@ -301,7 +312,10 @@ def _suite_pipeline(args, out):
     settings = pipeline.Settings(executor=args.executor,
                                  diagnostics_decimation=args.diagnostics_decimation,
                                  joint_state_last=not args.joint_state_first, hog=args.hog,
-                                 profile_dir=args.profile)
+                                 profile_dir=args.profile,
+                                 recorder_scheduling=args.recorder_scheduling,
+                                 loop_scheduling=args.loop_scheduling,
+                                 record_tap=args.record_tap)
     seconds = args.seconds or (4.0 if args.quick else 10.0)
     res = pipeline.run(seconds=seconds, warmup=2.0 if args.quick else 3.0, log=_log,
                        settings=settings)
