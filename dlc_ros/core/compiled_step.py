@@ -40,6 +40,8 @@ from dlc_ros.core.config import ConfigError, ControllerConfig, CORE_KERNELS
 from dlc_ros.core.pipeline import StepResult
 from dlc_ros.core.safety import as_vector
 
+_F64 = np.dtype(np.float64)
+
 
 def numba_problem():
     """Return why the numba kernels cannot run here ('' when they can); imports numba."""
@@ -259,6 +261,7 @@ class Kernel:
         self._o_dt, self._o_t, self._o_learn = (self.head + _O_DT, self.head + _O_T,
                                                 self.head + _O_LEARN)
         self._inp_len = 2 * self.m + 3 * self.p
+        self._m_shape = (self.m,)
         self._cfg_of, self._cfg = None, None
         #: Steps asked of the kernel, and those it handed back to the numpy step.
         self.calls = self.fallbacks = 0
@@ -301,6 +304,11 @@ class Kernel:
             entry.compile((vec,) * 5 + tuple(tail))
         finally:
             entry.disable_compile(True)
+
+    def _fallback(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """Count a step handed to the numpy step, and run it."""
+        self.fallbacks += 1
+        return self.ctrl.reference_step(q, qdot, x, x_d, xdot_d, dt, t)
 
     def new_out(self, dt, t, learning):
         """Return a new output vector with dt, t and the learning switch, or None: not floats."""
@@ -348,37 +356,40 @@ class OracleKernel(Kernel):
         self.k.oracle_entry(np.zeros(self._inp_len), J, cfg, self._warm_out())
 
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
-        """Return A0's StepResult, or None: run the numpy step."""
+        """Return A0's StepResult (ctrl.step; the numpy step where the kernel cannot finish)."""
         ctrl = self.ctrl
         self.calls += 1
-        out = None if ctrl.fault else self.new_out(dt, t, 0.0)
-        if out is None:
-            self.fallbacks += 1
-            return None
+        out = np.empty(self.size)
         try:
-            q = as_vector(q, self.m)      # what step_inputs makes of it, for jacobian_fn
+            out[self._o_dt] = dt
+            out[self._o_t] = t
+            # what step_inputs makes of q, for jacobian_fn
+            if type(q) is not np.ndarray or q.dtype is not _F64 or q.shape != self._m_shape:
+                q = as_vector(q, self.m)
         except (TypeError, ValueError):
-            self.fallbacks += 1
-            return None
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        if ctrl.fault:
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        out[self._o_learn] = 0.0
+        c = ctrl.config
+        cfg = self._cfg if c is self._cfg_of else self.cfg()
         J = ctrl.jacobian_fn(q)
         try:
-            self.k.oracle_entry_arrays(q, qdot, x, x_d, xdot_d, J, self.cfg(), out)
+            self.k.oracle_entry_arrays(q, qdot, x, x_d, xdot_d, J, cfg, out)
         except TypeError:                 # not float64 arrays: convert, as the reference
             inp = self.inputs(q, qdot, x, x_d, xdot_d)
             if inp is None:
-                self.fallbacks += 1
-                return None
+                return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
             # KnownJacobianController.jacobian, its conversions only where needed
             if type(J) is not np.ndarray or J.dtype != np.float64 or J.shape != self._J_shape:
                 J = np.asarray(J, dtype=float).reshape(self._J_shape)
             flags = J.flags
             if not (flags.c_contiguous and flags.writeable):
                 J = np.array(J, order='C')
-            self.k.oracle_entry(inp, J, self.cfg(), out)
+            self.k.oracle_entry(inp, J, cfg, out)
         if out[0]:                        # kernels.I_CODE: FALLBACK
-            self.fallbacks += 1
-            return None
-        res = _OracleResult(out, self, ctrl.config)
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        res = _OracleResult(out, self, c)
         res.jacobian = J
         return res
 
@@ -456,22 +467,25 @@ class DeepKernel(Kernel):
         return True
 
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
-        """Return the deep controller's StepResult, or None: run the numpy step."""
+        """Return the deep controller's StepResult (ctrl.step; numpy where the kernel cannot)."""
         ctrl = self.ctrl
         self.calls += 1
-        out = (None if ctrl.fault or not ctrl._observers_ready else
-               self.new_out(dt, t, bool(ctrl.learning_enabled)))
-        if out is None:
-            self.fallbacks += 1
-            return None
+        out = np.empty(self.size)
+        try:
+            out[self._o_dt] = dt
+            out[self._o_t] = t
+        except (TypeError, ValueError):
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        if ctrl.fault or not ctrl._observers_ready:
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        out[self._o_learn] = 1.0 if ctrl.learning_enabled else 0.0
         net = ctrl.network
         W, Wo = self._W, self._Wo
         if (W is None or not all(map(is_, net.W, W)) or not all(map(is_, net.Wo, Wo))
                 or len(net.W) != self.n or len(net.Wo) != self.L
                 or ctrl._norm_values is not self._norms):
             if not self._own():
-                self.fallbacks += 1
-                return None
+                return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
             W, Wo = self._W, self._Wo
         x_hat = ctrl.x_hat
         if x_hat is not self._x_hat:
@@ -484,13 +498,11 @@ class DeepKernel(Kernel):
         except TypeError:                 # not float64 arrays: convert, as the reference
             inp = self.inputs(q, qdot, x, x_d, xdot_d)
             if inp is None:
-                self.fallbacks += 1
-                return None
+                return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
             self.k.deep_entry(inp, W, Wo, self._newW, self._newWo, self._norms, x_hat, cfg,
                               out)
         if out[0]:                        # kernels.I_CODE: FALLBACK, nothing committed
-            self.fallbacks += 1
-            return None
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
         return CompiledStepResult(out, self, c)
 
     def probe(self, q, qdot, x, x_d, xdot_d, dt, t):

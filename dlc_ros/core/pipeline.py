@@ -195,6 +195,11 @@ class StepPipeline:
             from dlc_ros.core import compiled_step
             self._fast, self.core_kernel, self.core_kernel_note = compiled_step.select(
                 self, name)
+        # the compiled step answers ctrl.step itself (a Python call less per step) and
+        # runs reference_step where it cannot finish
+        self.__dict__.pop('step', None)
+        if self._fast is not None:
+            self.step = self._fast.step
         return self.core_kernel
 
     def set_config(self, config):
@@ -296,13 +301,17 @@ class StepPipeline:
 
         q, qdot (m,) rad, rad/s (measured); x, x_d (p,) m; xdot_d (p,) m/s;
         dt (s) since the previous step (> 0); t (s) since the current
-        trajectory started (k_p ramp clock).
+        trajectory started (k_p ramp clock).  With a compiled step
+        (:meth:`select_kernel`) the kernel's step answers, which runs
+        :meth:`reference_step` for any step it cannot finish.
         """
         fast = self._fast
-        if fast is not None:              # the compiled step (None: run this one)
-            res = fast.step(q, qdot, x, x_d, xdot_d, dt, t)
-            if res is not None:
-                return res
+        if fast is not None:
+            return fast.step(q, qdot, x, x_d, xdot_d, dt, t)
+        return self.reference_step(q, qdot, x, x_d, xdot_d, dt, t)
+
+    def reference_step(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """Run the numpy step (the reference, module doc); arguments as :meth:`step`."""
         c = self.config
         try:
             q, qdot, x, x_d, xdot_d, dt, t = step_inputs(self.num_joints, self.task_dim,
