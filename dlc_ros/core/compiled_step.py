@@ -412,13 +412,15 @@ class DeepKernel(Kernel):
     """
     The deep controller's step (DeepJacobianController) in kernels.deep_entry.
 
-    The kernel updates the weights, their norms and the observers in place
-    on a committed step, so it works on arrays of its own: on the first step
-    (and after anything else set the network's arrays or ``x_hat``, e.g.
-    load, set_parameters or a numpy step that learned) it copies them into
-    new arrays and gives those to the controller (``parameters()``,
-    ``x_hat``: they change in place from then on; copy them to keep a
-    value).  Arrays handed in by a caller are never written.
+    The kernel works on arrays of its own: two sets of weight arrays (the
+    current ones, read, and the next ones, written; swapped on a step that
+    learned, so no copy), the norms and the observers (updated in place):
+    on the first step (and after anything else set the network's arrays or
+    ``x_hat``, e.g. load, set_parameters or a numpy step that learned) it
+    copies them into new arrays and gives those to the controller
+    (``parameters()``, ``x_hat``: the steps that follow write into them
+    again; copy them to keep a value).  Arrays handed in by a caller are
+    never written.
     """
 
     def __init__(self, ctrl):
@@ -503,6 +505,11 @@ class DeepKernel(Kernel):
                               out)
         if out[0]:                        # kernels.I_CODE: FALLBACK, nothing committed
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        if out[_I_LEARNED]:               # the new weights are in the other set: swap
+            self._W, self._newW = self._newW, W
+            self._Wo, self._newWo = self._newWo, Wo
+            net.W, net.Wo = list(self._W), list(self._Wo)
+            ctrl._norm_arrays = self._W + self._Wo
         return CompiledStepResult(out, self, c)
 
     def probe(self, q, qdot, x, x_d, xdot_d, dt, t):

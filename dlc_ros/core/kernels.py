@@ -904,9 +904,11 @@ def deep_entry(inp, W, Wo, newW, newWo, norms, x_hat, cfg, out):
     inp = (q, qdot, x, x_d, xdot_d) concatenated; out[head + O_DT],
     out[head + O_T], out[head + O_LEARN] the step's dt, t and learning
     switch (:func:`out_layout`); newW, newWo scratch arrays of the weights'
-    shapes.  On DONE the changed weights are copied into W, Wo, their new
-    norms into norms and the new observers into x_hat; on FALLBACK (or
-    inputs of the wrong size) nothing of them is written.
+    shapes.  On DONE with learning (info[I_LEARNED]) newW, newWo hold all
+    the new weights (the unchanged arrays copied) and are the weights from
+    now on (the caller swaps them with W, Wo); the new norms go into norms
+    and the new observers into x_hat; on FALLBACK (or inputs of the wrong
+    size) none of W, Wo, norms, x_hat is written.
     """
     n, L = len(W), len(Wo)
     N = n + L
@@ -930,13 +932,15 @@ def deep_entry(inp, W, Wo, newW, newWo, norms, x_hat, cfg, out):
               out[o_pots:o_xh], newW, newWo, info)
     if info[I_CODE] != DONE:
         return
-    if info[I_LEARNED] != 0.0:              # commit: the changed arrays and all norms
+    if info[I_LEARNED] != 0.0:
+        # commit: newW, newWo become the weights (the caller swaps the two sets), so
+        # they get the unchanged arrays too; and all the norms
         for i in range(n):
-            if info[INFO_SIZE + N + i] != 0.0:
-                _copy_into(W[i], newW[i])
+            if info[INFO_SIZE + N + i] == 0.0:
+                _copy_into(newW[i], W[i])
         for ll in range(L):
-            if info[INFO_SIZE + N + n + ll] != 0.0:
-                _copy_into(Wo[ll], newWo[ll])
+            if info[INFO_SIZE + N + n + ll] == 0.0:
+                _copy_into(newWo[ll], Wo[ll])
         for i in range(N):
             norms[i] = info[INFO_SIZE + i]
     for ll in range(L):
