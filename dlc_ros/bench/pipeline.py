@@ -80,7 +80,7 @@ class Settings:
     profile_dir: str = ''             # cProfile the controller and sim into this folder
     recorder_scheduling: str = 'other'  # recorder --scheduling (dlc_ros.ros.scheduling)
     loop_scheduling: str = ''         # controller + sim class, e.g. 'fifo:50' ('' = inherited)
-    record_tap: bool = False          # recording: controller and sim tap their per-step topics
+    tap_session: bool = True          # also lockstep + recording with in-process taps
 
 
 def _start(module, *args, ros=(), profile='', log_dir=None):
@@ -127,7 +127,8 @@ class _Probe:
             self.tracking = True  # the trajectory arrived: the steady state starts
 
 
-def _session(mode, record, seconds, warmup, weights, rate, settings, startup_timeout=60.0):
+def _session(mode, record, seconds, warmup, weights, rate, settings, startup_timeout=60.0,
+             tap=False):
     """
     Run one pipeline session; return the probe's (states, commands) in the window.
 
@@ -135,14 +136,17 @@ def _session(mode, record, seconds, warmup, weights, rate, settings, startup_tim
     the probe (its thread and DDS threads: a probe left behind a real-time
     controller would see the state and the command together) and every node
     but the recorder, which sets its own ``--scheduling``.
+
+    ``tap``: with ``record``, the controller and the simulator record their
+    per-step topics in-process (record_tap) and the recorder merges them.
     """
     with scheduling.within(settings.loop_scheduling):
         return _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
-                                 startup_timeout)
+                                 startup_timeout, tap)
 
 
 def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
-                      startup_timeout):
+                      startup_timeout, tap):
     import rclpy
     from rclpy.context import Context
     home = [float(v) for v in shapes.PAPER_HOME_POSITION]
@@ -162,14 +166,14 @@ def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
             ex = ('--executor', settings.executor)
             prof = settings.profile_dir
             tag = f'{mode}{"_recording" if record else ""}'
-            tap = record and settings.record_tap
+            tap = record and tap
             tap_files = {k: os.path.join(tmp, f'{k}.tap') for k in ('controller', 'sim')}
             if record:
                 # under the EventsExecutor the recorder's spin_once failed ('SystemError:
                 # null argument to internal routine'): it keeps its default executor then
                 rec_ex = () if settings.executor == 'events' else ex
                 taps = ()
-                if settings.record_tap:  # the per-step topics recorded in-process
+                if tap:  # the per-step topics recorded in-process
                     taps = ('--tapped', *tapped_topics(), '--merge', tap_files['controller'],
                             tap_files['sim'])
                 procs.append(_start('dlc_ros.recording.recorder_node', '--output',
@@ -224,7 +228,33 @@ def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
     steps = _sim_steps(states)
     cpu = {name: (cpu1[name] - cpu0[name]) / steps * 1e6 for name in cpu0 if steps} \
         if cpu0 and cpu1 else {}
-    return states, commands, cpu
+    recorded = _recorded(os.path.join(tmp, 'run.mcap'), states) if record else None
+    return states, commands, cpu, recorded
+
+
+def _recorded(path, states):
+    """
+    Return (joint states recorded, simulator steps) of the window, or None if unreadable.
+
+    The figures of a recording session count only if the recording kept up:
+    a recorder starved of CPU falls more than its 1000-message history behind
+    and loses messages.  Steps are the stamps from the window's first to its
+    last joint state (every step publishes one).
+    """
+    from dlc_ros.recording.msgdefs import cdr_header_stamp_ns
+    from dlc_ros.recording.reader import iter_messages, NotMcapError
+    if len(states) < 2:
+        return None
+    # the probe's stamps are float seconds: half a 500 Hz period of slack at both ends
+    first = round(min(s[1] for s in states) * 1e9) - 1_000_000
+    last = round(max(s[1] for s in states) * 1e9) + 1_000_000
+    try:
+        stamps = {cdr_header_stamp_ns(m.data)
+                  for m in iter_messages(path, topics=[str(contract.JOINT_STATES)])}
+    except NotMcapError:
+        return None
+    stamps = {t for t in stamps if t is not None and first <= t <= last}
+    return len(stamps), _sim_steps(states) + 1
 
 
 def _cpu_times(procs):
@@ -341,17 +371,24 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
             log(f'  rclpy ping-pong ({settings.executor}): round trip median '
                 f'{pp.get("median_us", float("nan")):.0f} us, p99 '
                 f'{pp.get("p99_us", float("nan")):.0f} us; load {_load()}')
-        for record in (False, True):
-            states, _, cpu = _session('lockstep', record, seconds, warmup, weights, rate,
-                                      settings)
-            key = 'lockstep_rtf_recording' if record else 'lockstep_rtf'
+        cases = [(False, False, 'lockstep_rtf', 'without recording'),
+                 (True, False, 'lockstep_rtf_recording', 'with recording')]
+        if settings.tap_session:
+            cases.append((True, True, 'lockstep_rtf_recording_tap',
+                          'with recording, in-process taps'))
+        for record, tap, key, label in cases:
+            states, _, cpu, recorded = _session('lockstep', record, seconds, warmup, weights,
+                                                rate, settings, tap=tap)
             out[key] = _rtf(states)
             out[key + '_loadavg'] = list(os.getloadavg())
             out[key + '_cpu_us_per_step'] = cpu
-            log(f'  lockstep {"with" if record else "without"} recording: real-time factor '
-                f'{_fmt(out[key])}; CPU per step {_cpu_text(cpu)}; load {_load()}')
-        states, commands, cpu = _session('realtime', False, seconds, warmup, weights, rate,
-                                         settings)
+            if record:
+                out[key + '_recorded'] = recorded
+            log(f'  lockstep {label}: real-time factor {_fmt(out[key])}; CPU per step '
+                f'{_cpu_text(cpu)}; load {_load()}'
+                + (f'; recorded {recorded_text(recorded)}' if record else ''))
+        states, commands, cpu, _ = _session('realtime', False, seconds, warmup, weights,
+                                            rate, settings)
         out['realtime_cpu_us_per_step'] = cpu
     finally:
         if hog:
@@ -368,6 +405,14 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
             f'{100 * (out["states_without_command"] or 0):.1f} % states without a command; '
             f'CPU per step {_cpu_text(cpu)}; load {_load()}')
     return out
+
+
+def recorded_text(recorded):
+    """Return 'n of m joint states' of a recording session (or 'unreadable')."""
+    if not recorded:
+        return 'unreadable'
+    n, m = recorded
+    return f'{n} of {m} joint states' + ('' if n >= m else f' ({m - n} LOST)')
 
 
 def _fmt(v):

@@ -15,7 +15,7 @@ Suites (default: all that are available):
   latency and the states without a command in realtime mode, each with the
   load average (dlc_ros.bench.pipeline; options ``--executor``,
   ``--diagnostics-decimation``, ``--joint-state-first``, ``--hog``,
-  ``--recorder-scheduling``, ``--loop-scheduling``, ``--record-tap``, ``--profile``,
+  ``--recorder-scheduling``, ``--loop-scheduling``, ``--no-tap-session``, ``--profile``,
   docs/realtime.md);
 - ``sweep`` (only when named): learning gain x leakage x prior seed x
   trajectory x controller grid in a pool of ``--workers`` processes, JSON,
@@ -120,9 +120,10 @@ def _parser():
                    help='scheduling class of the controller and simulator processes, e.g. '
                         'fifo:50 (SCHED_FIFO, needs root or an rtprio limit); default: '
                         "this process's")
-    g.add_argument('--record-tap', action='store_true',
-                   help='with recording, the controller and simulator record their per-step '
-                        'topics in-process (record_tap) and the recorder merges them')
+    g.add_argument('--no-tap-session', action='store_true',
+                   help='skip the lockstep session recording with in-process taps '
+                        '(record_tap: controller and simulator spool their per-step topics, '
+                        'the recorder merges them)')
     g.add_argument('--hog', action='store_true',
                    help='run the pipeline suite next to one busy process per core')
     g.add_argument('--profile', metavar='DIR', default='',
@@ -315,7 +316,7 @@ def _suite_pipeline(args, out):
                                  profile_dir=args.profile,
                                  recorder_scheduling=args.recorder_scheduling,
                                  loop_scheduling=args.loop_scheduling,
-                                 record_tap=args.record_tap)
+                                 tap_session=not args.no_tap_session)
     seconds = args.seconds or (4.0 if args.quick else 10.0)
     res = pipeline.run(seconds=seconds, warmup=2.0 if args.quick else 3.0, log=_log,
                        settings=settings)
@@ -344,7 +345,11 @@ def _suite_pipeline(args, out):
         f'lockstep real-time factor, no recording:   {rtf("lockstep_rtf")}'
         f' (load {load("lockstep_rtf_loadavg")})',
         f'lockstep real-time factor, with recording: {rtf("lockstep_rtf_recording")}'
-        f' (load {load("lockstep_rtf_recording_loadavg")})',
+        f' (load {load("lockstep_rtf_recording_loadavg")}; recorded '
+        f'{pipeline.recorded_text(res.get("lockstep_rtf_recording_recorded"))})',
+        f'  the same, recording with in-process taps: {rtf("lockstep_rtf_recording_tap")}'
+        f' (load {load("lockstep_rtf_recording_tap_loadavg")}; recorded '
+        f'{pipeline.recorded_text(res.get("lockstep_rtf_recording_tap_recorded"))})',
         f'realtime mode publish rate:                {_f(res.get("realtime_rate_hz"))} Hz',
         f'joint state -> command latency:            median {_f(lat.get("median_us"), ".0f")}'
         f' us{ratio(lat.get("median_us"))}, p99 {_f(lat.get("p99_us"), ".0f")} us'
@@ -353,6 +358,7 @@ def _suite_pipeline(args, out):
         f'{_f(None if unanswered is None else 100.0 * unanswered, ".1f")} %']
     for key, label in (('lockstep_rtf', 'lockstep'), ('lockstep_rtf_recording',
                                                       'lockstep + recording'),
+                       ('lockstep_rtf_recording_tap', 'lockstep + taps'),
                        ('realtime', 'realtime')):
         cpu = res.get(key + '_cpu_us_per_step') or {}
         lines.append(f'CPU per simulator step, {label + ":":22s}'
