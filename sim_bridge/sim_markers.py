@@ -28,21 +28,28 @@ class SimMarkers:
         self.robot = robot
         self.columns = robot.controlled_indices()
         self.trail = deque(maxlen=max(int(trail_length), 1))
+        # the trail's Point messages, kept: one new Point per publication instead of
+        # rebuilding all of them (150 rclpy Points were most of a 1.4 ms build)
+        self._trail_points = deque(maxlen=self.trail.maxlen)
 
     def reset_trail(self):
         """Forget the trail (the arm was put back, e.g. ~/reset)."""
         self.trail.clear()
+        self._trail_points.clear()
 
     def build(self, stamp, q, tip, jacobian):
         """Return the MarkerArray for joint positions q (n,), tip (3,) and J (3, n)."""
         origins = self.robot.link_frames(q)[:, :3, 3]
         tip = np.asarray(tip, dtype=float)
         self.trail.append(tip.copy())
+        self._trail_points.append(mk.point(tip))
         J = np.asarray(jacobian, dtype=float)[:, self.columns]
+        trail = mk.line_strip('trail', stamp, (), TRAIL_WIDTH)
+        trail.points = list(self._trail_points)
         return mk.array([
             mk.line_strip('arm', stamp, origins, LINK_WIDTH),
             mk.sphere_list('joints', stamp, origins[:-1], JOINT_DIAMETER),
             mk.sphere('tool', stamp, tip, TOOL_DIAMETER),
-            mk.line_strip('trail', stamp, np.asarray(self.trail), TRAIL_WIDTH),
+            trail,
             mk.ellipsoid('jacobian_true', stamp, tip, J),
         ])

@@ -88,6 +88,11 @@ def _points(xyz):
     return [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in xyz]
 
 
+def point(xyz):
+    """Return a geometry_msgs/Point at ``xyz`` (3,) m."""
+    return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
+
+
 def marker(ns, kind, stamp, colour=None, scale=(1.0, 1.0, 1.0), marker_id=0):
     """Return a Marker of type ``kind`` in frame ``base`` (ADD, forever, identity pose)."""
     msg = Marker()
