@@ -15,11 +15,15 @@
 #   the worst one (camera / camera+tool circle). kappa is the safety net of the high-gain
 #   profile (config/experiment_high_gain.yaml: alpha >= 64 diverges under camera without it).
 #   Region control keeps kappa 0.16 (config/experiment_region.yaml; docs/gains.md 0b).
-# - ks stays the paper's 0.001 m/s here. ks = 0.03 was more accurate (ROS experiment 0.12 mm,
-#   quick grid worst cell 2.75 mm) but tracking control's robust term is k_s sgn(dx) (eq16a),
-#   a relay: at 0.03 the joint velocity command chattered, 0.096 rad/s RMS change per 2 ms
-#   step and up to 0.35 rad/s (0.0021 and 0.011 at 0.001; docs/gains.md 0d). Region control's
-#   is k_s sat(dx) (eq19), smooth, and uses 0.01 (config/experiment_region.yaml).
+# - ks = 0.03 m/s with the boundary layer robust_layer_steps c = 8 (17 Dec, 3rd session,
+#   docs/gains.md 0f): eq16a's robust term k_s sgn(dx) is a relay; k_s sat(dx; phi) (eqS1,
+#   control_law.py) with phi = max(robust_boundary_layer, c k_s dt) (eqS2: 0.48 mm at 500 Hz,
+#   4 mm with a 60 Hz pose under pose matching) keeps its accuracy without the chatter.
+#   Quick condition grid (24 runs per controller): deep_tracking worst cell 12.0 mm at the
+#   paper's ks 0.001 -> 1.63 mm, none lost; joint velocity command change per step at most
+#   2.6x that of ks 0.001 in every cell (0.6x with exact sensing), where ks 0.03 with sgn was
+#   about 50x (0.096 rad/s RMS in ROS, 0d). c = 6 was more accurate (worst 1.34 mm) but 3.7x
+#   under the camera; c = 4 6x. The observers (eq1a) keep sgn (ksl 0.001): control_law.py.
 # - The paper's alpha = beta = 1: the e-modification leakage beta ||dx|| W of eq9-eq261
 #   collapses J_hat towards 0 away from the pre-training region (tracking diverges, 194 mm).
 # - learning_error_limit 0.01 m (not in the paper; the update laws see the error limited to
@@ -45,3 +49,5 @@ dlc_controller:
     beta_tracking_input: 0.1
     beta_tracking_output: 0.1
     jacobian_sigma_floor: 0.15
+    ks: 0.03
+    robust_layer_steps: 8.0

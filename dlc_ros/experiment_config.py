@@ -17,6 +17,7 @@ GAIN_NAMES = ('eta', 'eta_mode', 'alpha_module_input', 'alpha_module_output',
               'alpha_tracking_input', 'alpha_tracking_output', 'beta_module_input',
               'beta_module_output', 'beta_tracking_input', 'beta_tracking_output',
               'kp_initial', 'kp_final', 'kp_ramp_duration', 'ks', 'ksl',
+              'robust_boundary_layer', 'robust_layer_steps',
               'max_joint_velocity', 'weight_step', 'weight_rate_limit', 'learning_gain_limit',
               'learning_error_limit')
 

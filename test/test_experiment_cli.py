@@ -83,13 +83,14 @@ def test_a_dying_child_is_named_with_its_log(tmp_path):
 def test_experiment_configs_differ_from_the_paper_only_in_the_learning_settings():
     from dlc_ros.resources import config_file, read_params
     # docs/gains.md: alpha, beta, the sigma floor; region also the eqB4 loop-gain limit
-    # (tracking keeps the paper's 0), eqR1's limit and a larger robust term k_s (0c; tracking
-    # keeps the paper's k_s: its sgn term chattered at 0.03, 0d);
-    # tracking also limits the error its update laws see (docs/sensing.md: a tool grasped)
+    # (tracking keeps the paper's 0), eqR1's limit and a larger robust term k_s (0c); tracking
+    # a larger k_s with the boundary layer of eqS1/eqS2 (0f; its sgn chattered at 0.03, 0d)
+    # and a limit on the error its update laws see (docs/sensing.md: a tool grasped)
     gains = {'region': (4.0, 0.1), 'tracking': (4.0, 0.1)}
     extra = {'region': {'learning_gain_limit': 0.16, 'region_error_limit': 0.03,
                         'jacobian_sigma_floor': 0.15, 'ks': 0.01},
-             'tracking': {'learning_error_limit': 0.01, 'jacobian_sigma_floor': 0.15}}
+             'tracking': {'learning_error_limit': 0.01, 'jacobian_sigma_floor': 0.15,
+                          'ks': 0.03, 'robust_layer_steps': 8.0}}
     for variant in ('region', 'tracking'):
         paper = read_params(config_file(f'{variant}.yaml'))
         overrides = read_params(config_file(f'experiment_{variant}.yaml'))
