@@ -38,6 +38,8 @@ dlc_controller:
     kp_before_ramp: final          # k_p before the ramp starts (the approach, not in the paper)
     ks: 0.001
     ksl: 0.001
+    robust_boundary_layer: 0.0     # tracking control only (eqS1/eqS2); region uses sat_width
+    robust_layer_steps: 0.0
     region_bound: 0.001
     observer_bound: 0.001
     sat_width: 0.001
