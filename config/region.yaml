@@ -71,6 +71,7 @@ dlc_controller:
     autosave_path: ''
     autosave_period: 60.0
     diagnostics_decimation: 1       # diagnostic topics every N-th step (docs/realtime.md)
+    record_tap: ''                  # in-process recording spool, off (docs/realtime.md, recorder --tapped/--merge)
     publish_diagnostics_rate: 2.0
     watchdog_rate: 20.0
     hardware_id: ur5e

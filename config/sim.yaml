@@ -22,6 +22,7 @@ sim:
     seed: 0
     publish_jacobian: true          # /sim/jacobian, evaluation only
     joint_state_last: true          # joint state after pose and jacobian (docs/realtime.md)
+    record_tap: ''                  # in-process recording spool, off (docs/realtime.md, recorder --tapped/--merge)
     diagnostics_period: 0.5         # s wall
     marker_rate: 30.0               # Hz sim time, /sim/markers for Foxglove/RViz (0: off)
     marker_trail_length: 150        # tool positions in the trail (5 s at 30 Hz)
