@@ -10,7 +10,7 @@ region (eq16): E = Delta xi (eq17, bound b, exponent N), S = sat(Delta x)
 Delta x = x - x_d.  E also drives the tracking-layer update laws
 (eq25/eq261, eq25a/eq261a); S appears in no update law.
 
-The boundary layer of tracking control (``robust_boundary_layer`` phi, m):
+The boundary layer of tracking control (width phi of eqS2 below, m):
 
 .. math::
 
