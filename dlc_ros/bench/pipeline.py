@@ -377,6 +377,11 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
             cases.append((True, True, 'lockstep_rtf_recording_tap',
                           'with recording, in-process taps'))
         for record, tap, key, label in cases:
+            if record and not tap and _starves_recorder(settings):
+                out[key] = None
+                out[key + '_skipped'] = STARVED_RECORDER
+                log(f'  lockstep {label}: skipped: {STARVED_RECORDER}')
+                continue
             states, _, cpu, recorded = _session('lockstep', record, seconds, warmup, weights,
                                                 rate, settings, tap=tap)
             out[key] = _rtf(states)
@@ -405,6 +410,20 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
             f'{100 * (out["states_without_command"] or 0):.1f} % states without a command; '
             f'CPU per step {_cpu_text(cpu)}; load {_load()}')
     return out
+
+
+STARVED_RECORDER = ('a lockstep loop in a real-time class never idles, so it takes both '
+                    'cores from a recorder outside that class (17 Dec 10:44: the session '
+                    'did not end in 13 min, controller and simulator at 93 % of a core '
+                    'each); record with in-process taps (the next session) or give the '
+                    'recorder the same class (--recorder-scheduling)')
+
+
+def _starves_recorder(settings):
+    """Return True when the loop runs real-time (fifo) and the recorder does not."""
+    def real_time(text):
+        return bool(text) and scheduling.parse(text)[0] == 'fifo'
+    return real_time(settings.loop_scheduling) and not real_time(settings.recorder_scheduling)
 
 
 def recorded_text(recorded):

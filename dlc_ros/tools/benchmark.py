@@ -356,6 +356,9 @@ def _suite_pipeline(args, out):
         f'{ratio(lat.get("p99_us"))} (n = {lat.get("n", 0)}; load {load("realtime_loadavg")})',
         f'states without a command:                  '
         f'{_f(None if unanswered is None else 100.0 * unanswered, ".1f")} %']
+    if res.get('lockstep_rtf_recording_skipped'):
+        lines[3] = ('lockstep real-time factor, with recording: skipped: '
+                    + res['lockstep_rtf_recording_skipped'])
     for key, label in (('lockstep_rtf', 'lockstep'), ('lockstep_rtf_recording',
                                                       'lockstep + recording'),
                        ('lockstep_rtf_recording_tap', 'lockstep + taps'),
