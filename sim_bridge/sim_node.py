@@ -115,7 +115,7 @@ class SimNode(Node):
         self._tap = None
         if self.p['record_tap']:  # the per-period topics recorded in-process; the tap
             # counts as one subscription of each (lockstep_start_subscribers included)
-            self._tap = Tap(self.p['record_tap'])
+            self._tap = Tap(self.p['record_tap'], on_error=self.get_logger().error)
             self._pub_js, self._pub_pose, self._pub_clock, self._pub_jac = (
                 self._tap.wrap(pub, topic.msg_type, self) for pub, topic in (
                     (self._pub_js, contract.JOINT_STATES), (self._pub_pose, contract.POSE),

@@ -135,3 +135,18 @@ def test_recorder_excludes_tapped_patterns(ros, tmp_path):
         assert not rec._wants(topic), topic
     for topic in ('/diagnostics', '/dlc_controller/trajectory', '/sim/markers'):
         assert rec._wants(topic), topic
+
+
+def test_a_spool_that_cannot_be_written_stops_the_tap_not_the_publisher(ros):
+    # /dev/full: every write fails with ENOSPC, as on a full disk
+    errors, got = [], []
+    node = ros.node('tapping_full')
+    tap = Tap('/dev/full', on_error=errors.append)
+    pub = tap.wrap(node.create_publisher(TOPICS[JS][0], JS, 50), TOPICS[JS][1], node)
+    assert tap.failed and len(errors) == 1 and 'No space left' in errors[0]
+    ros.node('viewer_full').create_subscription(TOPICS[JS][0], JS, got.append, 50)
+    wait_for(lambda: pub.get_subscription_count() == 2, 10, 'the live subscription')
+    for i in range(N):
+        pub.publish(_serialized(JS, i))   # no OSError reaches the caller
+    wait_for(lambda: len(got) == N, 10, 'the live subscription to get every joint state')
+    assert tap.close() == {JS: 0} and len(errors) == 1

@@ -69,7 +69,7 @@ class ControllerIO:
                                                    OUTPUT_QOS)
         self.tap = None
         if node.p['record_tap']:  # the per-step outputs recorded in-process
-            tap = self.tap = Tap(node.p['record_tap'])
+            tap = self.tap = Tap(node.p['record_tap'], on_error=node.get_logger().error)
             self.cmd = tap.wrap(self.cmd, COMMANDS.msg_type, node)
             self.desired = tap.wrap(self.desired, DESIRED.msg_type, node)
             self.error = tap.wrap(self.error, TRACKING_ERROR.msg_type, node)

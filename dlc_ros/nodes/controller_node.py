@@ -392,6 +392,9 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         stamp = self._stamp if self._stamp is not None else self.get_clock().now().to_msg()
         self.board.put('paused', self.paused)
         self.board.put('trajectory_active', self.tracker.active)
+        tap = self.io.tap
+        if tap is not None and tap.failed:
+            self.board.put('record_tap', tap.failed)
         res = self._last_good
         if res is not None:
             self.board.put(unit_key('kp', '1/s'), f'{res.kp:.4g}')

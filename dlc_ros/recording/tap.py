@@ -50,8 +50,10 @@ class TapError(ValueError):
 class Tap:
     """The spool of one node: ``wrap`` its per-step publishers, ``close`` at the end."""
 
-    def __init__(self, path):
+    def __init__(self, path, on_error=None):
         self.path = str(path)
+        self.on_error = on_error  # called once with the reason when the spool fails
+        self.failed = ''          # that reason; the tap then stops, the node goes on
         self._file = open(self.path, 'wb')
         self._file.write(MAGIC)
         self._pending = []
@@ -75,8 +77,9 @@ class Tap:
         cid = len(self._topics)
         self._topics.append(topic)
         self.written[topic] = 0
-        self._file.write(_CHANNEL.pack(b'C', cid, len(body)) + body)
-        self._file.flush()
+        if not self.closed:
+            self._pending.append(_CHANNEL.pack(b'C', cid, len(body)) + body)
+            self._write()
         return TappedPublisher(publisher, self, cid, msgdefs.starts_with_header(type_name))
 
     def put(self, cid, data, header_first):
@@ -94,9 +97,26 @@ class Tap:
             self._write()
 
     def _write(self):
-        self._file.write(b''.join(self._pending))
-        self._file.flush()
+        # A full disk or a lost mount must not reach the publisher's caller (the
+        # command path): the tap stops, says why once, and the node goes on.
+        try:
+            self._file.write(b''.join(self._pending))
+            self._file.flush()
+        except OSError as exc:
+            self._fail(f'record_tap {self.path}: {exc}; the in-process recording stopped '
+                       '(the spool is cut here, the topics are still published)')
         self._pending.clear()
+
+    def _fail(self, reason):
+        self.closed = True
+        if not self.failed:
+            self.failed = reason
+            try:
+                self._file.close()
+            except OSError:
+                pass
+            if self.on_error is not None:
+                self.on_error(reason)
 
     def close(self):
         """Write what is pending and the end record; return {topic: messages spooled}."""
@@ -104,7 +124,11 @@ class Tap:
             self.closed = True
             self._pending.append(b'E')
             self._write()
-            self._file.close()
+            if not self.failed:
+                try:
+                    self._file.close()
+                except OSError as exc:
+                    self._fail(f'record_tap {self.path}: {exc}')
         return dict(self.written)
 
 
@@ -122,10 +146,10 @@ class TappedPublisher:
         return self._pub.get_subscription_count() + 1
 
     def publish(self, data):
-        """Spool the serialized ``data``, then publish it to the live subscriptions if any."""
-        self._tap.put(self._cid, data, self._header_first)
+        """Publish the serialized ``data`` to the live subscriptions if any, then spool it."""
         if self._pub.get_subscription_count():
-            self._pub.publish(data)
+            self._pub.publish(data)   # the live topic first: the command must not wait
+        self._tap.put(self._cid, data, self._header_first)
 
     def __getattr__(self, name):
         """Everything else (topic_name, wait_for_all_acked, ...) is the publisher's."""
