@@ -27,7 +27,8 @@ def test_cut_at_every_offset_recovers_a_growing_prefix(tmp_path):
     write_run(path, n=150, chunk_size=2048)
     blob = path.read_bytes()
     full = read_recording(path)
-    assert full.complete and full.recovered == 150 * 6
+    # every topic of report_support.write_run has one message per step
+    assert len(full.channels) == 7 and full.complete and full.recovered == 150 * 7
     previous = 0
     # (a cut inside the trailing magic keeps the whole footer: not a cut recording)
     for cut in range(16, len(blob) - 8, max(1, len(blob) // 40)):
