@@ -64,9 +64,14 @@ def robust_sign(dx, phi):
 def robust_sign_of_floats(values, phi):
     """Return :func:`robust_sign` (eqS1) for a short list of floats, as a list."""
     if phi > 0.0:
-        k = 0.5 * math.pi / phi
-        return [math.sin(k * min(max(v, -phi), phi)) for v in values]
+        return saturation_of_floats(values, phi)
     return [(v > 0.0) - (v < 0.0) for v in values]
+
+
+def saturation_of_floats(values, a):
+    """Return :func:`saturation` (eq19, width a > 0) for a short list of floats, as a list."""
+    k = 0.5 * math.pi / a
+    return [math.sin(k * min(max(v, -a), a)) for v in values]
 
 
 def region_terms_of_floats(values, b, N, a=None):
@@ -87,10 +92,7 @@ def region_terms_of_floats(values, b, N, a=None):
         tn1 = t ** (N - 1)
         xi.append(tn1 * v)
         pot += tn1 * t
-    sat = None
-    if a is not None:
-        k = 0.5 * np.pi / a
-        sat = [math.sin(k * min(max(v, -a), a)) for v in values]
+    sat = None if a is None else saturation_of_floats(values, a)
     return xi, pot / (2.0 * N), sat
 
 
