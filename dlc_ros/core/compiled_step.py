@@ -119,13 +119,6 @@ def config_vector(c):
     return v
 
 
-def _kernel_array(a):
-    """Return a as the kernels' array type (float64, C order, writeable), copied if not."""
-    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
-        return a
-    return np.array(a, dtype=np.float64, order='C')
-
-
 def _reason(c, dt, s3, damped, scaled):
     """Return the WARN reasons of a good step, as pipeline.StepPipeline.step words them."""
     if not (damped or scaled or dt > c.max_step_dt):
