@@ -344,9 +344,12 @@ def _suite_pipeline(args, out):
         f' us, p99 {_f(pp.get("p99_us"), ".0f")} us (load {load_of(pp)})',
         f'lockstep real-time factor, no recording:   {rtf("lockstep_rtf")}'
         f' (load {load("lockstep_rtf_loadavg")})',
-        f'lockstep real-time factor, with recording: {rtf("lockstep_rtf_recording")}'
-        f' (load {load("lockstep_rtf_recording_loadavg")}; recorded '
-        f'{pipeline.recorded_text(res.get("lockstep_rtf_recording_recorded"))})',
+        'lockstep real-time factor, with recording: ' + (
+            'skipped: ' + res['lockstep_rtf_recording_skipped']
+            if res.get('lockstep_rtf_recording_skipped') else
+            f'{rtf("lockstep_rtf_recording")}'
+            f' (load {load("lockstep_rtf_recording_loadavg")}; recorded '
+            f'{pipeline.recorded_text(res.get("lockstep_rtf_recording_recorded"))})'),
         f'  the same, recording with in-process taps: {rtf("lockstep_rtf_recording_tap")}'
         f' (load {load("lockstep_rtf_recording_tap_loadavg")}; recorded '
         f'{pipeline.recorded_text(res.get("lockstep_rtf_recording_tap_recorded"))})',
@@ -356,9 +359,6 @@ def _suite_pipeline(args, out):
         f'{ratio(lat.get("p99_us"))} (n = {lat.get("n", 0)}; load {load("realtime_loadavg")})',
         f'states without a command:                  '
         f'{_f(None if unanswered is None else 100.0 * unanswered, ".1f")} %']
-    if res.get('lockstep_rtf_recording_skipped'):
-        lines[3] = ('lockstep real-time factor, with recording: skipped: '
-                    + res['lockstep_rtf_recording_skipped'])
     for key, label in (('lockstep_rtf', 'lockstep'), ('lockstep_rtf_recording',
                                                       'lockstep + recording'),
                        ('lockstep_rtf_recording_tap', 'lockstep + taps'),
