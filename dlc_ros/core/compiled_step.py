@@ -15,22 +15,24 @@ chosen, i.e. in the controller's constructor (:meth:`Kernel.warm_up`), never
 on a control step: every array handed to the kernel has the types of the
 warm-up call (float64, C order, writeable), copies are made where an input
 is not.  The Python around the call is most of a compiled step's time, so
-it is kept short: the inputs are checked and packed by one concatenation
-(:meth:`Kernel.inputs`; whatever step_inputs would reshape goes to numpy),
-the kernel is one call (kernels.deep_entry / oracle_entry: k_p, the step
-and, for the deep controller, its commit in place on arrays the kernel
-owns, see :class:`DeepKernel`) that writes one new output vector, and the
-StepResult (:class:`CompiledStepResult`) reads its fields from that vector
-when they are asked for.
+it is kept short: a few identity checks that the kernel's state vector is
+the controller's, one call (kernels.deep_entry_arrays /
+oracle_entry_arrays on the inputs as given, dt, t and that state vector:
+k_p, the input gate, the step and, for the deep controller, its commit in
+place, see :class:`DeepKernel`) that writes the output vector of a reused
+result (:class:`Kernel`), whose fields (:class:`CompiledStepResult`) are
+read from that vector when they are asked for; inputs of another type are
+converted (:meth:`Kernel.inputs`; whatever step_inputs would reshape goes
+to numpy).
 A step the kernel cannot finish as the pipeline would (an ERROR, a
 latched fault, the closed-form pseudo-inverse handing over to the SVD, eqP1
-with m > 3) comes back as None from :meth:`Kernel.step`, having committed
-nothing, and the pipeline runs the numpy step instead, so every error
-message and latch is the reference's.
+with m > 3) comes back FELL_BACK from the kernel, having committed
+nothing, and :meth:`StepPipeline.reference_step` (the numpy step) runs
+instead, so every error message and latch is the reference's.
 """
 
 import math
-from operator import is_
+import sys
 import time
 
 import numpy as np
@@ -41,6 +43,9 @@ from dlc_ros.core.pipeline import StepResult
 from dlc_ros.core.safety import as_vector
 
 _F64 = np.dtype(np.float64)
+_ndarray = np.ndarray
+_new = object.__new__
+_rc = sys.getrefcount
 
 
 def numba_problem():
@@ -141,20 +146,16 @@ class CompiledStepResult(StepResult):
     """
     The StepResult of a compiled step: its fields are read from the kernel's output vector.
 
-    One output vector (kernels.out_layout) per step holds every figure; a
-    field becomes an array view or a Python value when it is read (qdot at
-    once), so a step builds no object its caller does not ask for.  The
-    vector is the step's own (the next step writes a new one), so a result
-    kept for later reads the same values, as the reference's does.
+    One output vector (kernels.out_layout) per result holds every figure
+    of its step; a field becomes an array view or a Python value when it is
+    read (qdot is a view made once), so a step builds no object its caller
+    does not ask for.  A kernel reuses its results (:class:`Kernel`), but
+    never one that is referenced outside it: a result kept for later, or
+    any array read from it, keeps its values, as the reference's does.
     """
 
     __slots__ = ('_out', '_k', '_config')
     ok = True
-
-    def __init__(self, out, kernel, config):
-        """Keep the output vector, the kernel (its layout) and the step's config."""
-        self._out, self._k, self._config = out, kernel, config
-        self.qdot = out[kernel.o_q:kernel.o_J]
 
     @property
     def reason(self):
@@ -225,21 +226,37 @@ class CompiledStepResult(StepResult):
 
 _I_S1, _I_S3, _I_DAMPED, _I_SCALED, _I_LEARNED = 1, 3, 4, 5, 6   # kernels.I_*
 _O_KP, _O_DT, _O_T, _O_LEARN = range(4)                           # kernels.O_*
+_LEARNED = 2                                                      # kernels.LEARNED
+_RING = 4          # results (and output vectors) a kernel reuses in turn; a power of 2
+
+
+def _refs_of(ring, i):
+    """Return the references to ring[i], its output vector and its qdot (with this frame's)."""
+    res = ring[i]
+    return _rc(res) + _rc(res._out) + _rc(res.qdot)
 
 
 class Kernel:
     """
-    Common part of the compiled steps: the config vector, the output layout, warm-up timing.
+    Common part of the compiled steps: the state vector, the results, warm-up timing.
 
-    A step (:meth:`step`) allocates one output vector, writes dt, t and the
-    learning switch into it, calls the kernel's ``*_entry_arrays`` once on
-    the five input vectors as given (any float64 1-D arrays: C order,
-    strided or read-only; the kernel checks their lengths and packs them),
-    and wraps the vector in a :class:`CompiledStepResult`.  Inputs of
-    another type (lists, other dtypes) do not match its compiled signature
-    (numba raises TypeError: compiling at a step is disabled); they are
-    converted by :meth:`inputs` and go to the ``*_entry`` on the packed
-    vector, as before.
+    A step (:meth:`step`) checks that the kernel's state is the
+    controller's (config, weights, observers: else :meth:`_prepare` makes it
+    so, or hands the step to numpy), takes a free result from its ring,
+    calls the kernel's ``*_entry_arrays`` once on the five input vectors as
+    given (any float64 1-D arrays: C order, strided or read-only; the kernel
+    checks their lengths and packs them), dt, t (and the learning switch)
+    and the state vector, which writes the result's output vector, and
+    returns the result.  Inputs of another type (lists, other dtypes) do not
+    match its compiled signature (numba raises TypeError: compiling at a
+    step is disabled); they are converted by :meth:`inputs` and go to the
+    ``*_entry`` on the packed vector, as before.
+
+    The results are reused, so that a step allocates nothing: the kernel
+    keeps a ring of _RING results, each with its own output vector, and a
+    step takes the next one that nobody else references (sys.getrefcount of
+    the result, its output vector and its qdot view: a caller keeping the
+    result, or any array of it, keeps its values), else a new one.
     """
 
     def __init__(self, ctrl, L=0, N=0):
@@ -251,68 +268,80 @@ class Kernel:
         self.L, self.N = L, N
         (self.head, self.o_q, self.o_J, self.o_dx, self.o_eh, self.o_pots, self.o_xh,
          self.o_n, self.size) = kernels.out_layout(self.m, self.p, L, N)
-        self._o_dt, self._o_t, self._o_learn = (self.head + _O_DT, self.head + _O_T,
-                                                self.head + _O_LEARN)
         self._inp_len = 2 * self.m + 3 * self.p
         self._m_shape = (self.m,)
-        self._cfg_of, self._cfg = None, None
+        self._cfg_of = None
         #: Steps asked of the kernel, and those it handed back to the numpy step.
         self.calls = self.fallbacks = 0
         #: Steps whose inputs were converted first (not float64 arrays).
         self.converted = 0
+        self._ring = [self._new_result() for _ in range(_RING)]
+        self._next = 0
+        self._free = _refs_of(self._ring, 0)
         t0 = time.perf_counter()
         self.warm_up()
         self.warm_up_seconds = time.perf_counter() - t0
+
+    def _set_config(self, c):
+        """Write the config vector of ControllerConfig c into the state vector."""
+        self._state[:self.k.CONFIG_SIZE] = config_vector(c)
+        self._cfg_of = c
 
     def cfg(self):
         """Return the config vector of the controller's current config (rebuilt on change)."""
         c = self.ctrl.config
         if c is not self._cfg_of:
-            self._cfg_of, self._cfg = c, config_vector(c)
-        return self._cfg
+            self._set_config(c)
+        return self._state[:self.k.CONFIG_SIZE]
 
     def warm_up(self):
         """Call the kernel once with this controller's types (compiles or loads the cache)."""
         raise NotImplementedError
 
-    def _warm_out(self, learning=0.0):
+    def _new_result(self):
+        res = _new(self._result_type)
         out = np.zeros(self.size)
-        out[self._o_dt], out[self._o_learn] = 0.002, learning
-        return out
+        res._out, res._k, res._config, res.qdot = out, self, None, out[self.o_q:self.o_J]
+        return res
+
+    def _claim(self):
+        """Return a result of the ring nobody else references, or a new one in the ring."""
+        ring, free = self._ring, self._free
+        for i in range(_RING):
+            res = ring[i]
+            if _rc(res) + _rc(res._out) + _rc(res.qdot) == free:
+                self._next = (i + 1) & (_RING - 1)
+                return res
+        i = self._next
+        res = ring[i] = self._new_result()
+        self._next = (i + 1) & (_RING - 1)
+        return res
 
     @staticmethod
-    def _compile_arrays(entry, tail):
+    def _compile_arrays(entry, inputs, tail):
         """
-        Compile ``entry`` for any five float64 1-D input arrays and ``tail``; disable compiling.
+        Compile ``entry`` for ``inputs`` (types) then ``tail``; disable compiling.
 
-        The inputs are typed read-only, any layout, so that every float64
+        The vectors are typed read-only, any layout, so that every float64
         vector converts to them (numba keeps that conversion); with
         compiling disabled, another type raises TypeError instead of
         compiling at a step.
         """
-        from numba import types
-        vec = types.Array(types.float64, 1, 'A', readonly=True)
         entry.disable_compile(False)
         try:
-            entry.compile((vec,) * 5 + tuple(tail))
+            entry.compile(tuple(inputs) + tuple(tail))
         finally:
             entry.disable_compile(True)
+
+    @staticmethod
+    def _vector_types():
+        from numba import types
+        return (types.Array(types.float64, 1, 'A', readonly=True),) * 5
 
     def _fallback(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Count a step handed to the numpy step, and run it."""
         self.fallbacks += 1
         return self.ctrl.reference_step(q, qdot, x, x_d, xdot_d, dt, t)
-
-    def new_out(self, dt, t, learning):
-        """Return a new output vector with dt, t and the learning switch, or None: not floats."""
-        out = np.empty(self.size)
-        try:
-            out[self._o_dt] = dt
-            out[self._o_t] = t
-        except (TypeError, ValueError):
-            return None
-        out[self._o_learn] = learning
-        return out
 
     def inputs(self, q, qdot, x, x_d, xdot_d):
         """
@@ -332,65 +361,13 @@ class Kernel:
             return None
         return inp
 
-
-class OracleKernel(Kernel):
-    """A0's step (KnownJacobianController) in kernels.oracle_entry_arrays."""
-
-    def warm_up(self):
-        """Compile (or load) oracle_entry and oracle_entry_arrays; call them on a zero state."""
-        from numba import typeof, types
-        self._J_shape = (self.p, self.m)
-        J, cfg, out = np.eye(self.p, self.m), self.cfg(), self._warm_out()
-        mat = types.Array(types.float64, 2, 'A', readonly=True)
-        self._compile_arrays(self.k.oracle_entry_arrays, (mat, typeof(cfg), typeof(out)))
-        z = np.zeros(self.m), np.zeros(self.m), np.zeros(self.p), np.zeros(self.p), \
-            np.zeros(self.p)
-        self.k.oracle_entry_arrays(*z, J, cfg, out)
-        self.k.oracle_entry(np.zeros(self._inp_len), J, cfg, self._warm_out())
-
-    def step(self, q, qdot, x, x_d, xdot_d, dt, t):
-        """Return A0's StepResult (ctrl.step; the numpy step where the kernel cannot finish)."""
-        ctrl = self.ctrl
-        self.calls += 1
-        out = np.empty(self.size)
+    @staticmethod
+    def _floats(dt, t):
+        """Return (float(dt), float(t)) as step_inputs makes them, or None."""
         try:
-            out[self._o_dt] = dt
-            out[self._o_t] = t
-            # what step_inputs makes of q, for jacobian_fn
-            if type(q) is not np.ndarray or q.dtype is not _F64 or q.shape != self._m_shape:
-                q = as_vector(q, self.m)
+            return float(dt), float(t)
         except (TypeError, ValueError):
-            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-        if ctrl.fault:
-            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-        out[self._o_learn] = 0.0
-        c = ctrl.config
-        cfg = self._cfg if c is self._cfg_of else self.cfg()
-        J = ctrl.jacobian_fn(q)
-        try:
-            self.k.oracle_entry_arrays(q, qdot, x, x_d, xdot_d, J, cfg, out)
-        except TypeError:                 # not float64 arrays: convert, as the reference
-            inp = self.inputs(q, qdot, x, x_d, xdot_d)
-            if inp is None:
-                return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-            # KnownJacobianController.jacobian, its conversions only where needed
-            if type(J) is not np.ndarray or J.dtype != np.float64 or J.shape != self._J_shape:
-                J = np.asarray(J, dtype=float).reshape(self._J_shape)
-            flags = J.flags
-            if not (flags.c_contiguous and flags.writeable):
-                J = np.array(J, order='C')
-            self.k.oracle_entry(inp, J, cfg, out)
-        if out[0]:                        # kernels.I_CODE: FALLBACK
-            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-        res = _OracleResult(out, self, c)
-        res.jacobian = J
-        return res
-
-    def probe(self, q, qdot, x, x_d, xdot_d, dt, t):
-        """Return (entry, args): the kernel call a step makes, on a fresh output (benchmarks)."""
-        return self.k.oracle_entry_arrays, (q, qdot, x, x_d, xdot_d,
-                                            self.ctrl.jacobian_fn(q), self.cfg(),
-                                            self.new_out(dt, t, 0.0))
+            return None
 
 
 class _OracleResult(CompiledStepResult):
@@ -401,123 +378,269 @@ class _OracleResult(CompiledStepResult):
                                 doc='Return the (0, p) errors of no module.')
 
 
-class DeepKernel(Kernel):
-    """
-    The deep controller's step (DeepJacobianController) in kernels.deep_entry.
+class OracleKernel(Kernel):
+    """A0's step (KnownJacobianController) in kernels.oracle_entry_arrays."""
 
-    The kernel works on arrays of its own: two sets of weight arrays (the
-    current ones, read, and the next ones, written; swapped on a step that
-    learned, so no copy), the norms and the observers (updated in place):
-    on the first step (and after anything else set the network's arrays or
-    ``x_hat``, e.g. load, set_parameters or a numpy step that learned) it
-    copies them into new arrays and gives those to the controller
-    (``parameters()``, ``x_hat``: the steps that follow write into them
-    again; copy them to keep a value).  Arrays handed in by a caller are
-    never written.
-    """
+    _result_type = _OracleResult
 
     def __init__(self, ctrl):
-        """Allocate the scratch arrays of the new weights; warm up."""
-        net = ctrl.network
-        self.n = net.num_layers
-        self._W = self._Wo = None         # the arrays this kernel owns (set on a step)
-        self._newW = tuple([np.empty(w.shape) for w in net.W])
-        self._newWo = tuple([np.empty(w.shape) for w in net.Wo])
-        self._norms = np.ones(self.n + net.num_modules)
-        self._x_hat = None
-        super().__init__(ctrl, net.num_modules, self.n + net.num_modules)
+        """Allocate the state vector (config and scratch); warm up."""
+        from dlc_ros.core import kernels
+        self._state = np.zeros(kernels.oracle_state_size(ctrl.num_joints, ctrl.task_dim))
+        super().__init__(ctrl)
+
+    def _new_result(self):
+        res = super()._new_result()
+        res.jacobian = None
+        return res
 
     def warm_up(self):
-        """Compile (or load) deep_entry and deep_entry_arrays; call them on weight copies."""
-        from numba import typeof
-        net = self.ctrl.network
-        W = tuple([np.array(w, dtype=np.float64, order='C') for w in net.W])
-        Wo = tuple([np.array(w, dtype=np.float64, order='C') for w in net.Wo])
-        state = (self._newW, self._newWo, np.ones(self.N), np.zeros((self.L, self.p)),
-                 self.cfg())
-        out = self._warm_out(1.0)
-        self._compile_arrays(self.k.deep_entry_arrays,
-                             [typeof(a) for a in (W, Wo) + state + (out,)])
+        """Compile (or load) oracle_entry and oracle_entry_arrays; call them on a zero state."""
+        from numba import typeof, types
+        self._J_shape = (self.p, self.m)
+        self._set_config(self.ctrl.config)
+        J, st, out = np.eye(self.p, self.m), self._state.copy(), np.zeros(self.size)
+        mat = types.Array(types.float64, 2, 'A', readonly=True)
+        self._compile_arrays(self.k.oracle_entry_arrays, self._vector_types(),
+                             (mat, types.float64, types.float64, typeof(st), typeof(out)))
         z = np.zeros(self.m), np.zeros(self.m), np.zeros(self.p), np.zeros(self.p), \
             np.zeros(self.p)
-        self.k.deep_entry_arrays(*z, W, Wo, *state, out)
-        self.k.deep_entry(np.zeros(self._inp_len), W, Wo, *state, self._warm_out(1.0))
+        self.k.oracle_entry_arrays(*z, J, 0.002, 0.0, st, out)
+        self.k.oracle_entry(np.zeros(self._inp_len), J, 0.002, 0.0, st, out)
+        self._entry = self.k.oracle_entry_arrays
+
+    def step(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """Return A0's StepResult (ctrl.step; the numpy step where the kernel cannot finish)."""
+        ctrl = self.ctrl
+        c = ctrl.config
+        # q as step_inputs makes it, for jacobian_fn; anything else takes the slow path
+        if (ctrl.fault or c is not self._cfg_of or type(q) is not _ndarray
+                or q.dtype is not _F64 or q.shape != self._m_shape):
+            return self._slow_step(q, qdot, x, x_d, xdot_d, dt, t)
+        self.calls += 1
+        i = self._next
+        res = self._ring[i]
+        if _rc(res) + _rc(res._out) + _rc(res.qdot) == self._free:
+            self._next = (i + 1) & (_RING - 1)
+        else:
+            res = self._claim()
+        J = ctrl.jacobian_fn(q)
+        try:
+            code = self._entry(q, qdot, x, x_d, xdot_d, J, dt, t, self._state, res._out)
+        except TypeError:                 # not float64 arrays: convert, as the reference
+            return self._converted(res, c, q, qdot, x, x_d, xdot_d, J, dt, t)
+        if not code:                      # kernels.FELL_BACK
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        res._config = c
+        res.jacobian = J
+        return res
+
+    def _slow_step(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """Bring the config vector up to date and convert q, then step; or run numpy."""
+        ctrl = self.ctrl
+        if ctrl.fault:
+            self.calls += 1
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        if ctrl.config is not self._cfg_of:
+            self._set_config(ctrl.config)
+        try:
+            q = as_vector(q, self.m)
+        except (TypeError, ValueError):
+            self.calls += 1
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        return self.step(q, qdot, x, x_d, xdot_d, dt, t)
+
+    def _converted(self, res, c, q, qdot, x, x_d, xdot_d, J, dt, t):
+        """Step on inputs converted as the reference does (TypeError of the arrays entry)."""
+        floats = self._floats(dt, t)
+        inp = self.inputs(q, qdot, x, x_d, xdot_d)
+        if inp is None or floats is None:
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        # KnownJacobianController.jacobian, its conversions only where needed
+        if type(J) is not np.ndarray or J.dtype != np.float64 or J.shape != self._J_shape:
+            J = np.asarray(J, dtype=float).reshape(self._J_shape)
+        flags = J.flags
+        if not (flags.c_contiguous and flags.writeable):
+            J = np.array(J, order='C')
+        if not self.k.oracle_entry(inp, J, floats[0], floats[1], self._state, res._out):
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        res._config = c
+        res.jacobian = J
+        return res
+
+    def probe(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """Return (entry, args): the kernel call a step makes, on a fresh output (benchmarks)."""
+        return self._entry, (q, qdot, x, x_d, xdot_d, self.ctrl.jacobian_fn(q), dt, t,
+                             self._state.copy(), np.zeros(self.size))
+
+
+class DeepKernel(Kernel):
+    """
+    The deep controller's step (DeepJacobianController) in kernels.deep_entry_arrays.
+
+    The kernel works on one state vector of its own (kernels.state_vector):
+    the config vector, the norms, the observers and two sets of weight
+    arrays, the current one (read) and the next one (written; it becomes
+    the current one on a step that learned, so no copy).  The controller's
+    weights (``network.W``, ``network.Wo``, ``parameters()``), their norms
+    and ``x_hat`` are views of it: on the first step, and after anything
+    else set them (load, set_parameters, a numpy step that learned), the
+    step copies the controller's arrays into the current set and gives the
+    views to the controller, so the steps that follow write into them again
+    (copy them to keep a value).  Arrays handed in by a caller are never
+    written.
+    """
+
+    _result_type = CompiledStepResult
+
+    def __init__(self, ctrl):
+        """Allocate the state vector and its views; warm up."""
+        from dlc_ros.core import kernels
+        net = ctrl.network
+        self.n = net.num_layers
+        L = net.num_modules
+        shapes = [w.shape for w in net.W] + [w.shape for w in net.Wo]
+        self._state = st = kernels.state_vector(shapes, L, ctrl.num_joints, ctrl.task_dim)
+        N = len(shapes)
+        o = int(st[kernels.S_NORMS])
+        self._norms = st[o:o + N]
+        o = int(st[kernels.S_XHAT])
+        self._x_hat = st[o:o + L * ctrl.task_dim].reshape(L, ctrl.task_dim)
+        self._sets = []
+        for k in (0, 1):
+            base = int(st[kernels.S_SET0]) + k * int(st[kernels.S_SET])
+            views = []
+            for i, shape in enumerate(shapes):
+                off = base + int(st[kernels.S_ARRAYS + 4 * i])
+                views.append(st[off:off + int(np.prod(shape))].reshape(shape))
+            # (W, Wo as the private lists compared with the network's, all as a tuple)
+            self._sets.append((views[:self.n], views[self.n:], tuple(views)))
+        self._W = self._Wo = None         # the current set's lists, once the kernel owns them
+        self._cur = 0                     # the current set (kernels.S_CUR, flipped with it)
+        super().__init__(ctrl, L, N)
+
+    def warm_up(self):
+        """Compile (or load) deep_entry and deep_entry_arrays; call them on a state copy."""
+        from numba import typeof, types
+        self._set_config(self.ctrl.config)
+        st, out = self._state.copy(), np.zeros(self.size)
+        self._compile_arrays(self.k.deep_entry_arrays, self._vector_types(),
+                             (types.float64, types.float64, types.boolean, typeof(st),
+                              typeof(out)))
+        z = np.zeros(self.m), np.zeros(self.m), np.zeros(self.p), np.zeros(self.p), \
+            np.zeros(self.p)
+        self.k.deep_entry_arrays(*z, 0.002, 0.0, True, st, out)
+        self.k.deep_entry(np.zeros(self._inp_len), 0.002, 0.0, True, st, out)
+        self._entry = self.k.deep_entry_arrays
 
     def _own(self):
-        """Copy the controller's weights and observers into this kernel's arrays."""
+        """Copy the controller's weights into the current set; give the controller its views."""
         ctrl = self.ctrl
         net = ctrl.network
         if len(net.W) != self.n or len(net.Wo) != self.L:
             return False
         params = net.W + net.Wo
-        norms = ctrl._norms(params)       # the reference's figures (cached per array)
-        copies = [np.array(a, dtype=np.float64, order='C') for a in params]
-        if any(a.shape != b.shape for a, b in zip(copies, self._newW + self._newWo)):
+        W, Wo, views = self._sets[self._cur]
+        if any(np.shape(a) != v.shape for a, v in zip(params, views)):
             return False
+        norms = ctrl._norms(params)       # the reference's figures (cached per array)
+        for v, a in zip(views, params):
+            if v is not a:
+                v[...] = a
         self._norms[:] = norms
-        ctrl.set_parameters(copies)
+        ctrl.set_parameters(list(views))
         # the numpy step's norm cache reads this kernel's norms, kept current in place
-        ctrl._norm_arrays, ctrl._norm_values = tuple(copies), self._norms
-        self._W, self._Wo = tuple(copies[:self.n]), tuple(copies[self.n:])
+        ctrl._norm_arrays, ctrl._norm_values = views, self._norms
+        self._W, self._Wo = W, Wo
         return True
 
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Return the deep controller's StepResult (ctrl.step; numpy where the kernel cannot)."""
         ctrl = self.ctrl
-        self.calls += 1
-        out = np.empty(self.size)
-        try:
-            out[self._o_dt] = dt
-            out[self._o_t] = t
-        except (TypeError, ValueError):
-            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-        if ctrl.fault or not ctrl._observers_ready:
-            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-        out[self._o_learn] = 1.0 if ctrl.learning_enabled else 0.0
         net = ctrl.network
-        W, Wo = self._W, self._Wo
-        if (W is None or not all(map(is_, net.W, W)) or not all(map(is_, net.Wo, Wo))
-                or len(net.W) != self.n or len(net.Wo) != self.L
-                or ctrl._norm_values is not self._norms):
-            if not self._own():
-                return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-            W, Wo = self._W, self._Wo
-        x_hat = ctrl.x_hat
-        if x_hat is not self._x_hat:
-            x_hat = self._x_hat = ctrl.x_hat = np.array(x_hat, dtype=np.float64, order='C')
         c = ctrl.config
-        cfg = self._cfg if c is self._cfg_of else self.cfg()
+        try:                              # the network's arrays are this kernel's views
+            mine = net.W == self._W and net.Wo == self._Wo
+        except (TypeError, ValueError):   # another array: numpy's == of two arrays
+            mine = False
+        if (not mine or ctrl.fault or not ctrl._observers_ready or c is not self._cfg_of
+                or ctrl.x_hat is not self._x_hat):
+            return self._slow_step(q, qdot, x, x_d, xdot_d, dt, t)
+        self.calls += 1
+        i = self._next
+        res = self._ring[i]
+        if _rc(res) + _rc(res._out) + _rc(res.qdot) == self._free:
+            self._next = (i + 1) & (_RING - 1)
+        else:
+            res = self._claim()
         try:
-            self.k.deep_entry_arrays(q, qdot, x, x_d, xdot_d, W, Wo, self._newW, self._newWo,
-                                     self._norms, x_hat, cfg, out)
+            code = self._entry(q, qdot, x, x_d, xdot_d, dt, t,
+                               True if ctrl.learning_enabled else False, self._state, res._out)
         except TypeError:                 # not float64 arrays: convert, as the reference
-            inp = self.inputs(q, qdot, x, x_d, xdot_d)
-            if inp is None:
-                return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-            self.k.deep_entry(inp, W, Wo, self._newW, self._newWo, self._norms, x_hat, cfg,
-                              out)
-        if out[0]:                        # kernels.I_CODE: FALLBACK, nothing committed
+            return self._converted(res, c, q, qdot, x, x_d, xdot_d, dt, t)
+        if code == _LEARNED:              # the new weights are the other set: swap the views
+            self._cur = cur = 1 - self._cur
+            self._W, self._Wo, views = self._sets[cur]
+            net.W, net.Wo = self._W[:], self._Wo[:]
+            ctrl._norm_arrays, ctrl._norm_values = views, self._norms
+        elif not code:                    # kernels.FELL_BACK: nothing committed
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
-        if out[_I_LEARNED]:               # the new weights are in the other set: swap
-            self._W, self._newW = self._newW, W
-            self._Wo, self._newWo = self._newWo, Wo
-            net.W, net.Wo = list(self._W), list(self._Wo)
-            ctrl._norm_arrays = self._W + self._Wo
-        return CompiledStepResult(out, self, c)
+        res._config = c
+        return res
+
+    def _slow_step(self, q, qdot, x, x_d, xdot_d, dt, t):
+        """Make the state vector the controller's (weights, observers, config), then step."""
+        ctrl = self.ctrl
+        if ctrl.fault or not ctrl._observers_ready:
+            self.calls += 1
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        net = ctrl.network
+        try:
+            mine = net.W == self._W and net.Wo == self._Wo
+        except (TypeError, ValueError):
+            mine = False
+        if not mine and not self._own():
+            self.calls += 1
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        if ctrl.x_hat is not self._x_hat:
+            if np.shape(ctrl.x_hat) != self._x_hat.shape:
+                self.calls += 1
+                return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+            self._x_hat[...] = ctrl.x_hat
+            ctrl.x_hat = self._x_hat
+        if ctrl.config is not self._cfg_of:
+            self._set_config(ctrl.config)
+        return self.step(q, qdot, x, x_d, xdot_d, dt, t)
+
+    def _converted(self, res, c, q, qdot, x, x_d, xdot_d, dt, t):
+        """Step on inputs converted as the reference does (TypeError of the arrays entry)."""
+        floats = self._floats(dt, t)
+        inp = self.inputs(q, qdot, x, x_d, xdot_d)
+        if inp is None or floats is None:
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        ctrl = self.ctrl
+        code = self.k.deep_entry(inp, floats[0], floats[1],
+                                 True if ctrl.learning_enabled else False, self._state,
+                                 res._out)
+        if code == _LEARNED:
+            self._cur = cur = 1 - self._cur
+            self._W, self._Wo, views = self._sets[cur]
+            ctrl.network.W, ctrl.network.Wo = self._W[:], self._Wo[:]
+            ctrl._norm_arrays, ctrl._norm_values = views, self._norms
+        elif not code:
+            return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
+        res._config = c
+        return res
 
     def probe(self, q, qdot, x, x_d, xdot_d, dt, t):
         """
-        Return (entry, args): the kernel call a step makes, on copies of the state (benchmarks).
+        Return (entry, args): the kernel call a step makes, on a copy of the state (benchmarks).
 
-        The copies are the controller's current weights, norms and
-        observers (the call commits into them, not into the controller).
+        The copy has the controller's current weights, norms and observers
+        (the call commits into it, not into the controller).
         """
-        ctrl = self.ctrl
-        copies = [np.array(a, order='C') for a in ctrl.network.W + ctrl.network.Wo]
-        return self.k.deep_entry_arrays, (
-            q, qdot, x, x_d, xdot_d, tuple(copies[:self.n]), tuple(copies[self.n:]),
-            self._newW, self._newWo, np.array(self._norms), np.array(ctrl.x_hat, order='C'),
-            self.cfg(), self.new_out(dt, t, bool(ctrl.learning_enabled)))
+        return self._entry, (q, qdot, x, x_d, xdot_d, dt, t, bool(self.ctrl.learning_enabled),
+                             self._state.copy(), np.zeros(self.size))
 
 
 def warm_cache(hidden_sizes=((24, 24, 24),)):

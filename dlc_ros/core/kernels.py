@@ -19,14 +19,19 @@ weights, observers) to about 1e-12 over hundreds of steps.
 - :func:`raise_sigma_min`: eqP1 (controller._raise_sigma_min) for a square J;
 - :func:`deep_step`, :func:`oracle_step`: the common path of
   pipeline.StepPipeline.step for DeepJacobianController and A0;
-- :func:`deep_entry`, :func:`oracle_entry`: what the controllers call, once
-  per step: k_p from the ramp (:func:`kp_at`), the step, and (deep) its
-  commit in place, on one output vector (:func:`out_layout`).
+- :func:`deep_entry`, :func:`oracle_entry` (and their ``*_arrays`` forms on
+  the five input vectors): what the controllers call, once per step: k_p
+  from the ramp (:func:`kp_at`), the step, and (deep) its commit in place,
+  on one state vector the caller keeps (:func:`state_vector`: config,
+  norms, observers, two weight sets, scratch) and one output vector
+  (:func:`out_layout`); they return the step's code (FELL_BACK, STEPPED,
+  LEARNED) and allocate nothing.
 
 A step the kernel cannot finish as the pipeline would (any ERROR, a J the
-closed form hands to the SVD, eqP1 with m > 3) returns FALLBACK in
-``info[I_CODE]`` having changed none of its inputs, and the caller runs the
-numpy step instead (dlc_ros.core.compiled_step).  Without numba (or with a
+closed form hands to the SVD, eqP1 with m > 3) returns FELL_BACK (FALLBACK
+in ``info[I_CODE]``) having changed none of the weights, norms and
+observers, and the caller runs the numpy step instead
+(dlc_ros.core.compiled_step).  Without numba (or with a
 numba that does not import) the functions stay plain Python and
 :data:`COMPILED` is False: the controllers then run numpy.
 """
@@ -77,6 +82,12 @@ I_CODE, I_S1, I_S2, I_S3, I_DAMPED, I_SCALED, I_LEARNED = range(7)
 #: Length of the info vector without the deep step's norms and flags.
 INFO_SIZE = 7
 
+# The deep step's state vector (:func:`state_vector`): the config vector, then this
+# header, then the norms (N = n + L), x_hat (L, p), two weight sets (W1..Wn, Wo1..WoL,
+# C order; S_CUR says which one is current) and the scratch of a step.
+(S_CUR, S_NL, S_LL, S_SET, S_NORMS, S_XHAT, S_SET0, S_SCRATCH, S_HMAX, S_INP, S_M, S_P,
+ S_ARRAYS) = range(CONFIG_SIZE, CONFIG_SIZE + 13)
+
 # The closed form's hand-over bounds (safety.damped_pinv_p3).
 _GAP_MIN = 1e-9
 _SPLIT_MIN = 1e-8
@@ -121,22 +132,31 @@ def _matvec(A, z, n_out, n_in, out):
 
 
 @_jit
-def forward(W, q, tanh_act, Z, U, DZ, cols):
+def _w(st, base, i):
+    """Return weight array i (W1..Wn, then Wo1..WoL) of the set at st[base:], a 3-D view."""
+    o = S_ARRAYS + 4 * i
+    off = base + int(st[o])
+    d0, d1, d2 = int(st[o + 1]), int(st[o + 2]), int(st[o + 3])
+    return st[off:off + d0 * d1 * d2].reshape((d0, d1, d2))
+
+
+@_jit
+def forward(st, base, n, q, tanh_act, Z, U, DZ, cols):
     """
     Evaluate every column network at q (eq000, eq0000): network.ColumnNetworks.forward.
 
-    W: the n weight arrays; Z, U, DZ (n, m, h_max): z_l, u_l, sigma'(u_l) of
-    layer l = 1..n-1 in [l, k, :h_l], Z[0, k, :m] = q (z_0k = q); cols (m, p)
-    the rows j_k^T (eq0: J_hat = cols^T).  sigmoid through tanh as
+    The n weight arrays W1..Wn of the set at st[base:] (:func:`_w`); Z, U,
+    DZ (n, m, h_max): z_l, u_l, sigma'(u_l) of layer l = 1..n-1 in
+    [l, k, :h_l], Z[0, k, :m] = q (z_0k = q); cols (m, p) the rows j_k^T
+    (eq0: J_hat = cols^T).  sigmoid through tanh as
     activations.sigmoid, sigma' from the output.
     """
-    n = len(W)
     m = q.shape[0]
     for k in range(m):
         for j in range(m):
             Z[0, k, j] = q[j]
     for ll in range(1, n):
-        Wl = W[ll - 1]
+        Wl = _w(st, base, ll - 1)
         h, h_in = Wl.shape[1], Wl.shape[2]
         for k in range(m):
             _matvec(Wl[k], Z[ll - 1, k], h, h_in, U[ll, k])
@@ -149,7 +169,7 @@ def forward(W, q, tanh_act, Z, U, DZ, cols):
                     z = math.tanh(acc * 0.5) * 0.5 + 0.5
                     DZ[ll, k, i] = (1.0 - z) * z
                 Z[ll, k, i] = z
-    Wn = W[n - 1]
+    Wn = _w(st, base, n - 1)
     p, h_in = Wn.shape[1], Wn.shape[2]
     for k in range(m):
         _matvec(Wn[k], Z[n - 1, k], p, h_in, cols[k])
@@ -337,7 +357,8 @@ def _solve_region_scalar(R, c1, c2, b, a, N, tol):
 
 
 @_jit
-def observers(Wo, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, E_hat, pots):
+def observers(st, base, n, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, E_hat, pots,
+              r):
     """
     Advance the module observers by dt (eq1 / eq1a): observers.observer_step.
 
@@ -345,16 +366,16 @@ def observers(Wo, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, E_hat, pots)
     the correction implicit at the new x: tracking in closed form, region by
     the monotone Newton solve.  Writes x_hat_new, e_hat = x - x_hat_new and
     E_hat (the error term of eq9 / eq10: e_hat, or its region error eq17)
-    (L, p), and the L module potentials to pots[:L].
+    (L, p), and the L module potentials to pots[:L].  Wo1..WoL: arrays n..n + L - 1 of
+    the set at st[base:]; r (L, p) scratch.
     """
     L, p = x_hat.shape[0], x_hat.shape[1]
     m = qdot.shape[0]
     ks = cfg[C_KSL]
     c1, c2 = dt * kp, dt * ks
-    r = np.empty((L, p))
     big = 0.0
     for ll in range(L):
-        Wl = Wo[ll]
+        Wl = _w(st, base, n + ll)
         h = Wl.shape[2]
         for i in range(p):
             vel = 0.0
@@ -584,7 +605,7 @@ def _sym_null_vector(a00, a01, a02, a11, a12, a22, lam, out):
 
 
 @_jit
-def raise_sigma_min(W, Z, U, DZ, J, s3, gain, cfg, norms, newW, changed, D):
+def raise_sigma_min(st, cur, nxt, n, Z, U, DZ, J, s3, gain, cfg, norms, changed, D):
     r"""
     Add eqP1's step to the tracking layers' new weights (controller._raise_sigma_min).
 
@@ -592,9 +613,9 @@ def raise_sigma_min(W, Z, U, DZ, J, s3, gain, cfg, norms, newW, changed, D):
     (u, sigma_min, v) the smallest singular triple of the square J (3 x 3),
     with the same weight step as the laws.  u and v are the eigenvectors of
     J J^T and J^T J for sigma_min^2 (the sign of the pair does not matter:
-    G is bilinear in e and qdot), sigma_min = s3 from :func:`pinv_p3`.
+    G is bilinear in e and qdot), sigma_min = s3 from :func:`pinv_p3`.  The weights:
+    the sets at st[cur:] (current) and st[nxt:] (new; :func:`_w`).
     """
-    n = len(W)
     a = np.zeros((2, 6))
     for side in range(2):
         for c in range(3):
@@ -629,12 +650,14 @@ def raise_sigma_min(W, Z, U, DZ, J, s3, gain, cfg, norms, newW, changed, D):
     ai, ao = gain * cfg[C_ATI], gain * cfg[C_ATO]
     if bounded and not gain > 0.0:
         return
-    _copy_if_new(W[n - 2], newW[n - 2], changed, n - 2)
-    input_layer(W[n - 2], W[n - 1], n - 2, Z, DZ, vv, e, ai, 0.0, bounded, limit,
-                norms[n - 2], kappa, newW[n - 2], True, D)
-    _copy_if_new(W[n - 1], newW[n - 1], changed, n - 1)
-    output_layer(W[n - 1], n - 1, Z, U, DZ, vv, e, ao, 0.0, bounded, limit, norms[n - 1],
-                 kappa, newW[n - 1], True, D)
+    W2, W1, new2, new1 = _w(st, cur, n - 2), _w(st, cur, n - 1), _w(st, nxt, n - 2), \
+        _w(st, nxt, n - 1)
+    _copy_if_new(W2, new2, changed, n - 2)
+    input_layer(W2, W1, n - 2, Z, DZ, vv, e, ai, 0.0, bounded, limit, norms[n - 2], kappa,
+                new2, True, D)
+    _copy_if_new(W1, new1, changed, n - 1)
+    output_layer(W1, n - 1, Z, U, DZ, vv, e, ao, 0.0, bounded, limit, norms[n - 1], kappa,
+                 new1, True, D)
 
 
 @_jit
@@ -676,7 +699,7 @@ def _command_guard(qcmd, cfg, info):
 
 
 @_jit
-def oracle_step(inp, J, dt, t, kp, cfg, qcmd, dx, pots, info):
+def oracle_step(inp, J, dt, t, kp, cfg, qcmd, dx, pots, info, P, sv):
     """
     Run A0's step (resolved rate qdot = J^+ (xdot_d - k_p dx) with the true J).
 
@@ -684,11 +707,10 @@ def oracle_step(inp, J, dt, t, kp, cfg, qcmd, dx, pots, info):
     the damped pseudo-inverse (:func:`pinv_p3`), the command and its
     guards; inp = (q, qdot, x, x_d, xdot_d) concatenated, kp the step's
     k_p (the pipeline's ramp); writes qcmd, dx, pots[0] = |dx|^2 / 2 and
-    info; info[I_CODE] FALLBACK: run numpy.
+    info; info[I_CODE] FALLBACK: run numpy.  P (m, 3), sv (3,): scratch.
     """
     info[I_CODE] = FALLBACK
     p, m = J.shape[0], J.shape[1]
-    P, sv = np.empty((m, 3)), np.empty(3)
     if not _inputs_ok(inp, dt, t, kp):
         return
     total = 0.0
@@ -720,8 +742,7 @@ def oracle_step(inp, J, dt, t, kp, cfg, qcmd, dx, pots, info):
 
 
 @_jit
-def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e_hat,
-              x_hat_new, pots, newW, newWo, info):
+def deep_step(inp, dt, t, kp, learning, st, qcmd, J, dx, e_hat, x_hat_new, pots, info):
     r"""
     Run one step of the deep controller (controller.DeepJacobianController in the pipeline).
 
@@ -732,26 +753,52 @@ def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e
     then (``learning``) the update laws eq9, eq10, eq25, eq261 from the same
     pre-update weights with the learning error limit, the weight step
     (Euler, or bounded eqB2-eqB4) and eqP1, and the new weights' norm guard.
-    inp = (q, qdot, x, x_d, xdot_d) concatenated; W, Wo the weights and
-    norms their norms (W then Wo order); outputs qcmd (m,), J (p, m), dx
-    (p,), e_hat, x_hat_new (L, p), pots (L + 1,), newW / newWo (the new
-    weights where the flag is 1; unchanged arrays are not written) and info
-    (then the new norms and the flags).  info[I_CODE] FALLBACK: the
+    inp = (q, qdot, x, x_d, xdot_d) concatenated; st the state vector
+    (:func:`state_vector`: the config, the weights' norms, x_hat, the two
+    weight sets and the scratch); outputs qcmd (m,), J (p, m), dx (p,),
+    e_hat, x_hat_new (L, p), pots (L + 1,), the new weights in the other set
+    where the flag is 1 (unchanged arrays are not written) and info (then
+    the new norms and the flags).  info[I_CODE] FALLBACK: the
     pipeline would ERROR (or the closed form hands over): nothing is
     usable, run the numpy step.
     """
     info[I_CODE] = FALLBACK
-    n, L = len(W), len(Wo)
+    cfg = st
+    n, L = int(st[S_NL]), int(st[S_LL])
     m = qcmd.shape[0]
     p = dx.shape[0]
+    o_n = int(st[S_NORMS])
+    norms = st[o_n:o_n + n + L]
+    o_x = int(st[S_XHAT])
+    x_hat = st[o_x:o_x + L * p].reshape((L, p))
+    cur = int(st[S_SET0]) + int(st[S_CUR]) * int(st[S_SET])     # the current weight set
+    nxt = int(st[S_SET0]) + (1 - int(st[S_CUR])) * int(st[S_SET])
     new_norms = info[INFO_SIZE:INFO_SIZE + n + L]
     changed = info[INFO_SIZE + n + L:INFO_SIZE + 2 * (n + L)]
-    h = m                                 # scratch: forward pass, update terms, errors
-    for ll in range(n - 1):
-        h = max(h, W[ll].shape[1])
-    Z, U, DZ = np.zeros((n, m, h)), np.zeros((n, m, h)), np.zeros((n, m, h))
-    D, cols, P, sv = np.empty((m, h)), np.empty((m, p)), np.empty((m, 3)), np.empty(3)
-    E, S, Eh = np.empty(p), np.empty(p), np.empty((L, p))
+    # scratch (scratch_size): forward pass, update terms, errors; written before read
+    h = int(st[S_HMAX])
+    o = int(st[S_SCRATCH])
+    Z = st[o:o + n * m * h].reshape((n, m, h))
+    o += n * m * h
+    U = st[o:o + n * m * h].reshape((n, m, h))
+    o += n * m * h
+    DZ = st[o:o + n * m * h].reshape((n, m, h))
+    o += n * m * h
+    D = st[o:o + m * h].reshape((m, h))
+    o += m * h
+    cols = st[o:o + m * p].reshape((m, p))
+    o += m * p
+    P = st[o:o + m * 3].reshape((m, 3))
+    o += m * 3
+    sv = st[o:o + 3]
+    o += 3
+    E = st[o:o + p]
+    o += p
+    S = st[o:o + p]
+    o += p
+    Eh = st[o:o + L * p].reshape((L, p))
+    o += L * p
+    R = st[o:o + L * p].reshape((L, p))
     for i in range(n + L):
         if not norms[i] <= cfg[C_WMAX]:
             return
@@ -766,7 +813,7 @@ def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e
     dt_learn = dt if dt <= cfg[C_DTMAX] else cfg[C_DTMAX]
 
     # estimate J_hat (eq0000), then eq16 / eq16a on its damped pseudo-inverse
-    forward(W, q, cfg[C_TANH] != 0.0, Z, U, DZ, cols)
+    forward(st, cur, n, q, cfg[C_TANH] != 0.0, Z, U, DZ, cols)
     total = 0.0
     for i in range(p):
         row = 0.0
@@ -792,7 +839,7 @@ def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e
         return
 
     # observers (eq1 / eq1a), then the laws from the same pre-update weights
-    observers(Wo, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, Eh, pots)
+    observers(st, cur, n, Z, qdot, x_hat, x, dt, kp, cfg, x_hat_new, e_hat, Eh, pots, R)
     pots[L] = p_track
     for i in range(n + L):
         changed[i] = 0.0
@@ -812,32 +859,34 @@ def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e
             if cfg[C_MODULES] != 0.0:
                 ai, ao = gain * cfg[C_AMI], gain * cfg[C_AMO]
                 for ll in range(L):
-                    if input_layer(W[ll], Wo[ll], ll, Z, DZ, qdot, Eh[ll], ai,
+                    Wo_l = _w(st, cur, n + ll)
+                    if input_layer(_w(st, cur, ll), Wo_l, ll, Z, DZ, qdot, Eh[ll], ai,
                                    ai * cfg[C_BMI], bounded, limit, norms[ll], kappa,
-                                   newW[ll], False, D):
+                                   _w(st, nxt, ll), False, D):
                         changed[ll] = 1.0
-                    if output_layer(Wo[ll], ll + 1, Z, U, DZ, qdot, Eh[ll], ao,
+                    if output_layer(Wo_l, ll + 1, Z, U, DZ, qdot, Eh[ll], ao,
                                     ao * cfg[C_BMO], bounded, limit, norms[n + ll], kappa,
-                                    newWo[ll], False, D):
+                                    _w(st, nxt, n + ll), False, D):
                         changed[n + ll] = 1.0
             ai, ao = gain * cfg[C_ATI], gain * cfg[C_ATO]
-            if input_layer(W[n - 2], W[n - 1], n - 2, Z, DZ, qdot, E, ai, ai * cfg[C_BTI],
-                           bounded, limit, norms[n - 2], kappa, newW[n - 2], False, D):
+            W_last = _w(st, cur, n - 1)
+            if input_layer(_w(st, cur, n - 2), W_last, n - 2, Z, DZ, qdot, E, ai,
+                           ai * cfg[C_BTI], bounded, limit, norms[n - 2], kappa,
+                           _w(st, nxt, n - 2), False, D):
                 changed[n - 2] = 1.0
-            if output_layer(W[n - 1], n - 1, Z, U, DZ, qdot, E, ao, ao * cfg[C_BTO],
-                            bounded, limit, norms[n - 1], kappa, newW[n - 1], False, D):
+            if output_layer(W_last, n - 1, Z, U, DZ, qdot, E, ao, ao * cfg[C_BTO],
+                            bounded, limit, norms[n - 1], kappa, _w(st, nxt, n - 1), False,
+                            D):
                 changed[n - 1] = 1.0
         floor = cfg[C_FLOOR]
         if floor > 0.0 and sv[2] < floor:                                # eqP1
             if m != 3:
                 return
-            raise_sigma_min(W, Z, U, DZ, J, sv[2], gain, cfg, norms, newW, changed, D)
-        for i in range(n):
+            raise_sigma_min(st, cur, nxt, n, Z, U, DZ, J, sv[2], gain, cfg, norms, changed,
+                            D)
+        for i in range(n + L):
             if changed[i] != 0.0:
-                new_norms[i] = _norm(newW[i])
-        for ll in range(L):
-            if changed[n + ll] != 0.0:
-                new_norms[n + ll] = _norm(newWo[ll])
+                new_norms[i] = _norm(_w(st, nxt, i))
         for i in range(n + L):
             if not new_norms[i] <= cfg[C_WMAX]:       # non-finite or over the limit
                 return
@@ -847,12 +896,16 @@ def deep_step(inp, dt, t, kp, learning, W, Wo, norms, x_hat, cfg, qcmd, J, dx, e
     info[I_CODE] = DONE
 
 
-# The fused entries: one call per step, on arrays the caller keeps (the weights, their
-# norms and the observers, updated in place on a committed step) and one output vector.
+# The fused entries: one call per step, on the state vector the caller keeps (the config,
+# the weights, their norms and the observers, updated in place on a committed step) and
+# one output vector; they return the step's code.
 
-#: Slots after the info part of a fused entry's output vector: k_p (out), dt, t and the
-#: learning switch (in, written by the caller).
+#: Slots after the info part of a fused entry's output vector: k_p, dt, t and the learning
+#: switch (written by the entry).
 O_KP, O_DT, O_T, O_LEARN = range(4)
+#: What the entries return: the kernel could not finish (run the numpy step; nothing
+#: committed), a step, a step that committed new weights (the other set is now current).
+FELL_BACK, STEPPED, LEARNED = 0, 1, 2
 
 
 @_jit
@@ -877,6 +930,41 @@ def out_layout(m, p, L, N):
     return head, o_q, o_J, o_dx, o_eh, o_pots, o_xh, o_n, o_n + N
 
 
+def state_vector(shapes, num_modules, m, p):
+    """
+    Return a new (zero) state vector of the deep entries for weight arrays of ``shapes``.
+
+    shapes: W1..Wn then Wo1..WoL (L = num_modules), each (m, rows, cols);
+    the header (S_*) says where everything is: after the config vector
+    (CONFIG_SIZE, written by the caller) and the header, the N norms, x_hat
+    (L, p), weight set 0, weight set 1 (S_CUR: the current one) and the
+    scratch of :func:`deep_step` (its last 2 m + 3 p: the packed inputs).
+    """
+    N, L = len(shapes), num_modules
+    n = N - L
+    sizes = [int(a) * int(b) * int(c) for a, b, c in shapes]
+    h = max([m] + [int(shapes[i][1]) for i in range(n - 1)])
+    o_norms = S_ARRAYS + 4 * N
+    o_xhat = o_norms + N
+    o_set0 = o_xhat + L * p
+    o_scratch = o_set0 + 2 * sum(sizes)
+    scratch = 3 * n * m * h + m * h + m * p + 3 * m + 3 + 2 * p + 2 * L * p
+    st = np.zeros(o_scratch + scratch + 2 * m + 3 * p)
+    st[S_NL], st[S_LL], st[S_SET], st[S_HMAX], st[S_M], st[S_P] = n, L, sum(sizes), h, m, p
+    st[S_NORMS], st[S_XHAT], st[S_SET0], st[S_SCRATCH] = o_norms, o_xhat, o_set0, o_scratch
+    st[S_INP] = o_scratch + scratch
+    off = 0
+    for i, shape in enumerate(shapes):
+        st[S_ARRAYS + 4 * i:S_ARRAYS + 4 * i + 4] = (off,) + tuple(shape)
+        off += sizes[i]
+    return st
+
+
+def oracle_state_size(m, p):
+    """Return the length of A0's state vector: the config vector, then the scratch."""
+    return CONFIG_SIZE + 3 * m + 3 + 2 * m + 3 * p
+
+
 @_jit
 def kp_at(t, cfg):
     """Return k_p at ramp-clock time t, as the pipeline computes it (error_functions.kp_ramp)."""
@@ -897,86 +985,92 @@ def _copy_into(dst, src):
 
 
 @_jit
-def deep_entry(inp, W, Wo, newW, newWo, norms, x_hat, cfg, out):
+def deep_entry(inp, dt, t, learning, st, out):
     """
     Run :func:`deep_step` with k_p from the ramp, and commit it in place; one call per step.
 
-    inp = (q, qdot, x, x_d, xdot_d) concatenated; out[head + O_DT],
-    out[head + O_T], out[head + O_LEARN] the step's dt, t and learning
-    switch (:func:`out_layout`); newW, newWo scratch arrays of the weights'
-    shapes.  On DONE with learning (info[I_LEARNED]) newW, newWo hold all
-    the new weights (the unchanged arrays copied) and are the weights from
-    now on (the caller swaps them with W, Wo); the new norms go into norms
-    and the new observers into x_hat; on FALLBACK (or inputs of the wrong
-    size) none of W, Wo, norms, x_hat is written.
+    inp = (q, qdot, x, x_d, xdot_d) concatenated; dt, t and the learning
+    switch of the step (written to the output vector, :func:`out_layout`);
+    st the state vector (:func:`state_vector`).  A step that learned
+    (LEARNED) leaves all the new weights in the other set (the unchanged
+    arrays copied), which becomes the current one, and the new norms; every
+    good step writes the new observers into x_hat; FELL_BACK (or inputs of
+    the wrong size) writes none of the weights, norms, x_hat.
     """
-    n, L = len(W), len(Wo)
+    n, L = int(st[S_NL]), int(st[S_LL])
     N = n + L
-    m = W[0].shape[0]
-    p = W[n - 1].shape[1]
+    m, p = int(st[S_M]), int(st[S_P])
     head, o_q, o_J, o_dx, o_eh, o_pots, o_xh, o_n, size = out_layout(m, p, L, N)
     out[I_CODE] = FALLBACK
     if inp.shape[0] != 2 * m + 3 * p or out.shape[0] != size:
-        return
-    dt, t = out[head + O_DT], out[head + O_T]
+        return FELL_BACK
+    out[head + O_DT] = dt
+    out[head + O_T] = t
+    out[head + O_LEARN] = 1.0 if learning else 0.0
     if not math.isfinite(t):
-        return
-    kp = kp_at(t, cfg)
+        return FELL_BACK
+    kp = kp_at(t, st)
     out[head + O_KP] = kp
+    s_n = int(st[S_NORMS])
     for i in range(N):
-        out[o_n + i] = norms[i]
+        out[o_n + i] = st[s_n + i]
     info = out[0:head]
-    deep_step(inp, dt, t, kp, out[head + O_LEARN] != 0.0, W, Wo, norms, x_hat, cfg,
-              out[o_q:o_J], out[o_J:o_dx].reshape((p, m)), out[o_dx:o_eh],
-              out[o_eh:o_pots].reshape((L, p)), out[o_xh:o_n].reshape((L, p)),
-              out[o_pots:o_xh], newW, newWo, info)
+    deep_step(inp, dt, t, kp, learning, st, out[o_q:o_J], out[o_J:o_dx].reshape((p, m)),
+              out[o_dx:o_eh], out[o_eh:o_pots].reshape((L, p)), out[o_xh:o_n].reshape((L, p)),
+              out[o_pots:o_xh], info)
     if info[I_CODE] != DONE:
-        return
-    if info[I_LEARNED] != 0.0:
-        # commit: newW, newWo become the weights (the caller swaps the two sets), so
-        # they get the unchanged arrays too; and all the norms
-        for i in range(n):
-            if info[INFO_SIZE + N + i] == 0.0:
-                _copy_into(newW[i], W[i])
-        for ll in range(L):
-            if info[INFO_SIZE + N + n + ll] == 0.0:
-                _copy_into(newWo[ll], Wo[ll])
-        for i in range(N):
-            norms[i] = info[INFO_SIZE + i]
-    for ll in range(L):
-        for i in range(p):
-            x_hat[ll, i] = out[o_xh + ll * p + i]
+        return FELL_BACK
+    s_x = int(st[S_XHAT])
+    for k in range(L * p):
+        st[s_x + k] = out[o_xh + k]
+    if info[I_LEARNED] == 0.0:
+        return STEPPED
+    # commit: the other set becomes the weights, so it gets the unchanged arrays too; and
+    # all the norms
+    cur = int(st[S_SET0]) + int(st[S_CUR]) * int(st[S_SET])
+    nxt = int(st[S_SET0]) + (1 - int(st[S_CUR])) * int(st[S_SET])
+    for i in range(N):
+        if info[INFO_SIZE + N + i] == 0.0:
+            _copy_into(_w(st, nxt, i), _w(st, cur, i))
+        st[s_n + i] = info[INFO_SIZE + i]
+    st[S_CUR] = 1.0 - st[S_CUR]
+    return LEARNED
 
 
 @_jit
-def oracle_entry(inp, J, cfg, out):
+def oracle_entry(inp, J, dt, t, st, out):
     """
-    Run :func:`oracle_step` with k_p from the ramp; one call per step.
+    Run :func:`oracle_step` with k_p from the ramp; one call per step; return its code.
 
-    The output vector of :func:`out_layout` with L = N = 0 (qcmd, dx, and
+    st: the config vector, then the scratch (:func:`oracle_state_size`);
+    the output vector of :func:`out_layout` with L = N = 0 (qcmd, dx, and
     pots[0] in the e_hat..x_hat_new span).
     """
     p, m = J.shape[0], J.shape[1]
     head, o_q, o_J, o_dx, o_eh, o_pots, o_xh, o_n, size = out_layout(m, p, 0, 0)
     out[I_CODE] = FALLBACK
-    if inp.shape[0] != 2 * m + 3 * p or out.shape[0] != size:
-        return
-    dt, t = out[head + O_DT], out[head + O_T]
+    if (inp.shape[0] != 2 * m + 3 * p or out.shape[0] != size
+            or st.shape[0] < CONFIG_SIZE + 3 * m + 3):
+        return FELL_BACK
+    out[head + O_DT] = dt
+    out[head + O_T] = t
+    out[head + O_LEARN] = 0.0
     if not math.isfinite(t):
-        return
-    kp = kp_at(t, cfg)
+        return FELL_BACK
+    kp = kp_at(t, st)
     out[head + O_KP] = kp
-    oracle_step(inp, J, dt, t, kp, cfg, out[o_q:o_J], out[o_dx:o_eh], out[o_pots:o_xh],
-                out[0:head])
+    o = CONFIG_SIZE + 3 * m
+    oracle_step(inp, J, dt, t, kp, st, out[o_q:o_J], out[o_dx:o_eh], out[o_pots:o_xh],
+                out[0:head], st[CONFIG_SIZE:o].reshape((m, 3)), st[o:o + 3])
+    return STEPPED if out[I_CODE] == DONE else FELL_BACK
 
 
 @_jit
-def _packed(q, qdot, x, x_d, xdot_d, m, p):
-    """Return (q, qdot, x, x_d, xdot_d) as one new array, or an empty one: a wrong length."""
+def _pack(q, qdot, x, x_d, xdot_d, m, p, inp):
+    """Write (q, qdot, x, x_d, xdot_d) to inp (2 m + 3 p,); False: a wrong length."""
     if (q.shape[0] != m or qdot.shape[0] != m or x.shape[0] != p or x_d.shape[0] != p
-            or xdot_d.shape[0] != p):
-        return np.empty(0)
-    inp = np.empty(2 * m + 3 * p)
+            or xdot_d.shape[0] != p or inp.shape[0] != 2 * m + 3 * p):
+        return False
     for i in range(m):
         inp[i] = q[i]
         inp[m + i] = qdot[i]
@@ -985,26 +1079,31 @@ def _packed(q, qdot, x, x_d, xdot_d, m, p):
         inp[o + i] = x[i]
         inp[o + p + i] = x_d[i]
         inp[o + 2 * p + i] = xdot_d[i]
-    return inp
+    return True
 
 
 @_jit
-def deep_entry_arrays(q, qdot, x, x_d, xdot_d, W, Wo, newW, newWo, norms, x_hat, cfg, out):
+def deep_entry_arrays(q, qdot, x, x_d, xdot_d, dt, t, learning, st, out):
     """:func:`deep_entry` on the five input vectors (any float64 1-D arrays) as given."""
-    n = len(W)
-    inp = _packed(q, qdot, x, x_d, xdot_d, W[0].shape[0], W[n - 1].shape[1])
-    if inp.shape[0] == 0:
+    m, p = int(st[S_M]), int(st[S_P])
+    o = int(st[S_INP])
+    inp = st[o:o + 2 * m + 3 * p]
+    if not _pack(q, qdot, x, x_d, xdot_d, m, p, inp):
         out[I_CODE] = FALLBACK
-        return
-    deep_entry(inp, W, Wo, newW, newWo, norms, x_hat, cfg, out)
+        return FELL_BACK
+    return deep_entry(inp, dt, t, learning, st, out)
 
 
 @_jit
-def oracle_entry_arrays(q, qdot, x, x_d, xdot_d, J, cfg, out):
+def oracle_entry_arrays(q, qdot, x, x_d, xdot_d, J, dt, t, st, out):
     """:func:`oracle_entry` on the five input vectors and J (any float64 arrays) as given."""
     p, m = J.shape[0], J.shape[1]
-    inp = _packed(q, qdot, x, x_d, xdot_d, m, p)
-    if inp.shape[0] == 0:
+    o = CONFIG_SIZE + 3 * m + 3          # after the scratch P, sv (oracle_state_size)
+    if st.shape[0] < o + 2 * m + 3 * p:
         out[I_CODE] = FALLBACK
-        return
-    oracle_entry(inp, J, cfg, out)
+        return FELL_BACK
+    inp = st[o:o + 2 * m + 3 * p]
+    if not _pack(q, qdot, x, x_d, xdot_d, m, p, inp):
+        out[I_CODE] = FALLBACK
+        return FELL_BACK
+    return oracle_entry(inp, J, dt, t, st, out)
