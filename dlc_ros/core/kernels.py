@@ -663,8 +663,26 @@ def raise_sigma_min(st, cur, nxt, n, Z, U, DZ, J, s3, gain, cfg, norms, changed,
 @_jit
 def _norm(a):
     """Return the Frobenius norm of a 3-D (C-order) array."""
+    # eight partial sums: four left the adds' latency the bound (2.4 of the 6 us of the
+    # learning part of a deep_tracking step, warm)
     flat = a.ravel()
-    return math.sqrt(_dot(flat, flat, flat.shape[0]))
+    n = flat.shape[0]
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
+    j = 0
+    while j + 8 <= n:
+        s0 += flat[j] * flat[j]
+        s1 += flat[j + 1] * flat[j + 1]
+        s2 += flat[j + 2] * flat[j + 2]
+        s3 += flat[j + 3] * flat[j + 3]
+        s4 += flat[j + 4] * flat[j + 4]
+        s5 += flat[j + 5] * flat[j + 5]
+        s6 += flat[j + 6] * flat[j + 6]
+        s7 += flat[j + 7] * flat[j + 7]
+        j += 8
+    while j < n:
+        s0 += flat[j] * flat[j]
+        j += 1
+    return math.sqrt(((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7)))
 
 
 @_jit
