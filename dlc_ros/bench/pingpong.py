@@ -7,6 +7,10 @@ JointState on ``/dlc_bench/pong``; this process sends one ping per period
 time.perf_counter.  Same message type, QoS (sensor data) and executor
 choice as the pipeline, nothing of the package in between: what rclpy and
 the DDS layer cost on this machine, to read the pipeline's latency against.
+The CPU time per round trip of each side (every thread of the process:
+executor, DDS threads) is the reference for the nodes' CPU per step: one
+side takes a message and writes one to a reader in the other process, as
+the simulator and the controller do once per lockstep step.
 """
 
 import argparse
@@ -44,7 +48,12 @@ def echo_main(argv=None):
 
 
 def run(executor='single', pings=2000, rate=500.0, timeout=30.0):
-    """Return timing_figures of the round trips (plus 'lost', 'executor')."""
+    """
+    Return timing_figures of the round trips (plus 'lost', 'executor', 'cpu_us_per_rtt').
+
+    ``cpu_us_per_rtt``: {'ping': this process, 'echo': the echo process},
+    CPU us per round trip over the timed pings (Linux; {} elsewhere).
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.qos import qos_profile_sensor_data
@@ -76,6 +85,7 @@ def run(executor='single', pings=2000, rate=500.0, timeout=30.0):
                 if time.monotonic() > deadline or echo.poll() is not None:
                     raise RuntimeError('ping-pong echo did not answer')
             rtt, lost, period = [], 0, 1.0 / rate
+            cpu0 = time.process_time(), _process_cpu(echo.pid)
             next_t = time.perf_counter()
             for _ in range(pings):
                 got.clear()
@@ -87,6 +97,7 @@ def run(executor='single', pings=2000, rate=500.0, timeout=30.0):
                     lost += 1
                 next_t += period
                 time.sleep(max(0.0, next_t - time.perf_counter()))
+            cpu1 = time.process_time(), _process_cpu(echo.pid)
         finally:
             echo.terminate()
             try:
@@ -96,7 +107,21 @@ def run(executor='single', pings=2000, rate=500.0, timeout=30.0):
             rclpy.try_shutdown(context=ctx)
     out = timing_figures(rtt) if rtt else {'n': 0}
     out.update(lost=lost, executor=executor, loadavg=list(os.getloadavg()))
+    out['cpu_us_per_rtt'] = {}
+    if pings and None not in (cpu0[1], cpu1[1]):
+        out['cpu_us_per_rtt'] = {'ping': (cpu1[0] - cpu0[0]) / pings * 1e6,
+                                 'echo': (cpu1[1] - cpu0[1]) / pings * 1e6}
     return out
+
+
+def _process_cpu(pid):
+    """Return the CPU seconds process ``pid`` used so far (Linux /proc), or None."""
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            fields = f.read().rsplit(')', 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def _spin(executor, ctx):

@@ -9,8 +9,14 @@ probe node in this process subscribes ``/joint_states`` and
 ``/forward_velocity_controller/commands`` and timestamps every arrival
 (time.perf_counter).
 
-- lockstep real-time factor: simulated time (joint-state stamps) over wall
-  time in a window after warm-up, with and without the recorder;
+- lockstep real-time factor: simulated time over wall time in a window
+  after warm-up, with and without the recorder; the probe reads it from the
+  simulator's ``/diagnostics`` (sim_time, every 0.5 s of wall time), not
+  from every joint state: a deployed lockstep loop has no reader besides
+  the controller (and the recorder), and a probe reading every state and
+  command costs the simulator and the controller a DDS write to one more
+  process per step, and its own process CPU on the same cores
+  (``Settings.probe_states`` measures it the old way);
 - CPU time per simulator step of every process (controller, sim,
   trajectory, recorder) over the same window, from /proc: what each lever
   saves, much less disturbed by other jobs than the latency;
@@ -81,6 +87,7 @@ class Settings:
     recorder_scheduling: str = 'other'  # recorder --scheduling (dlc_ros.ros.scheduling)
     loop_scheduling: str = ''         # controller + sim class, e.g. 'fifo:50' ('' = inherited)
     tap_session: bool = True          # also lockstep + recording with in-process taps
+    probe_states: bool = False        # lockstep: the probe also reads every state and command
 
 
 def _start(module, *args, ros=(), profile='', log_dir=None):
@@ -105,17 +112,28 @@ def _tail(path, n=5):
 
 
 class _Probe:
-    """Arrival times of joint states (with stamps) and commands."""
+    """
+    Arrival times of joint states (with stamps) and commands, and the simulator's sim_time.
 
-    def __init__(self, ctx):
+    ``states`` False: only ``/diagnostics`` (the simulator's sim_time, the
+    controller's trajectory_active): what a lockstep session needs, without
+    a reader of every per-step message.
+    """
+
+    def __init__(self, ctx, states=True):
         import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
         from dlc_ros.ros import topics
         self.node = rclpy.create_node('dlc_benchmark_probe', context=ctx)
         self.states, self.commands = [], []
+        self.sim_times = []  # (arrival, sim_time s) of the simulator's /diagnostics
         self.tracking = False
-        sensor = topics.profile('sensor')
-        topics.subscription(self.node, contract.JOINT_STATES, self._on_state, sensor)
-        topics.subscription(self.node, contract.COMMANDS, self._on_command, sensor)
+        if states:
+            sensor = topics.profile('sensor')
+            topics.subscription(self.node, contract.JOINT_STATES, self._on_state, sensor)
+            topics.subscription(self.node, contract.COMMANDS, self._on_command, sensor)
+        self.node.create_subscription(DiagnosticArray, str(contract.DIAGNOSTICS),
+                                      self._on_diagnostics, 50)
 
     def _on_state(self, msg):
         st = msg.header.stamp
@@ -126,11 +144,30 @@ class _Probe:
         if not self.tracking and any(msg.data):
             self.tracking = True  # the trajectory arrived: the steady state starts
 
+    def _on_diagnostics(self, msg):
+        from dlc_ros.ros.diagnostics import find_value
+        now = time.perf_counter()
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if st.name.startswith('sim'):
+                t = find_value(values, 'sim_time')
+                if t is not None:
+                    self.sim_times.append((now, float(t)))
+            elif st.name.startswith('dlc_controller') and \
+                    values.get('trajectory_active') == 'True':
+                self.tracking = True  # the trajectory arrived: the steady state starts
+
 
 def _session(mode, record, seconds, warmup, weights, rate, settings, startup_timeout=60.0,
              tap=False):
     """
-    Run one pipeline session; return the probe's (states, commands) in the window.
+    Run one pipeline session; return (states, commands, cpu, recorded, rtf, wakeups).
+
+    states and commands: what the probe saw (empty in lockstep unless
+    ``settings.probe_states``); cpu: {process: CPU us per simulator step};
+    recorded: :func:`_recorded` (with ``record``); rtf: simulated over wall
+    time (from the simulator's sim_time, or the joint states when probed);
+    wakeups: {process: voluntary context switches per simulator step}.
 
     With ``settings.loop_scheduling`` the whole session runs in that class:
     the probe (its thread and DDS threads: a probe left behind a real-time
@@ -158,7 +195,7 @@ def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
         stop = threading.Event()
         spin = None
         try:
-            probe = _Probe(ctx)
+            probe = _Probe(ctx, states=mode == 'realtime' or settings.probe_states)
             executor = make_executor(settings.executor, context=ctx)
             executor.add_node(probe.node)
             spin = threading.Thread(target=_spin, args=(executor, stop), daemon=True)
@@ -208,9 +245,9 @@ def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
                                        f'{_tail(dead[0].log)}')
                 time.sleep(0.05)
             time.sleep(warmup)
-            t0, cpu0 = time.perf_counter(), _cpu_times(procs)
+            t0, cpu0, wake0 = time.perf_counter(), _cpu_times(procs), _wakeups(procs)
             time.sleep(seconds)
-            t1, cpu1 = time.perf_counter(), _cpu_times(procs)
+            t1, cpu1, wake1 = time.perf_counter(), _cpu_times(procs), _wakeups(procs)
         finally:
             stop.set()
             if spin is not None:
@@ -225,40 +262,73 @@ def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
             rclpy.try_shutdown(context=ctx)
     states = [s for s in probe.states if t0 <= s[0] <= t1]
     commands = [c for c in probe.commands if t0 <= c <= t1]
-    steps = _sim_steps(states)
+    if states:
+        rtf, span = _rtf(states), _stamp_span(states)
+        steps = _sim_steps(states)
+    else:  # lockstep without a probe of every state: the simulator's sim_time
+        window = [st for st in probe.sim_times if t0 <= st[0] <= t1]
+        rtf, span = _rtf(window), _time_span(window)
+        steps = int(round(rtf * (t1 - t0) * rate)) if rtf else 0
     cpu = {name: (cpu1[name] - cpu0[name]) / steps * 1e6 for name in cpu0 if steps} \
         if cpu0 and cpu1 else {}
-    recorded = _recorded(os.path.join(tmp, 'run.mcap'), states) if record else None
-    return states, commands, cpu, recorded
+    wakes = {name: (wake1[name] - wake0[name]) / steps for name in wake0
+             if steps and name in wake1}
+    recorded = _recorded(os.path.join(tmp, 'run.mcap'), span, rate) if record else None
+    return states, commands, cpu, recorded, rtf, wakes
 
 
-def _recorded(path, states):
+def _stamp_span(states):
+    """Return (first, last) joint-state stamp (s) of the window's states, or None."""
+    if len(states) < 2:
+        return None
+    stamps = [s[1] for s in states]
+    return min(stamps), max(stamps)
+
+
+def _time_span(sim_times):
+    """Return (first, last) simulated time (s) of [(wall, sim time)], or None."""
+    if len(sim_times) < 2:
+        return None
+    return min(t for _, t in sim_times), max(t for _, t in sim_times)
+
+
+def _recorded(path, span, rate):
     """
     Return (joint states recorded, simulator steps) of the window, or None if unreadable.
 
     The figures of a recording session count only if the recording kept up:
     a recorder starved of CPU falls more than its 1000-message history behind
-    and loses messages.  Steps are the stamps from the window's first to its
-    last joint state (every step publishes one).
+    and loses messages.  ``span`` is the (first, last) simulated time (s) of
+    the window; every step in it publishes one joint state.
     """
     from dlc_ros.recording.msgdefs import cdr_header_stamp_ns
     from dlc_ros.recording.reader import iter_messages, NotMcapError
-    if len(states) < 2:
+    if span is None:
         return None
-    # the probe's stamps are float seconds: half a 500 Hz period of slack at both ends
-    first = round(min(s[1] for s in states) * 1e9) - 1_000_000
-    last = round(max(s[1] for s in states) * 1e9) + 1_000_000
+    # the times are float seconds: half a period of slack at both ends
+    half = int(5e8 / rate)
+    first = round(span[0] * 1e9) - half
+    last = round(span[1] * 1e9) + half
     try:
         stamps = {cdr_header_stamp_ns(m.data)
                   for m in iter_messages(path, topics=[str(contract.JOINT_STATES)])}
     except NotMcapError:
         return None
     stamps = {t for t in stamps if t is not None and first <= t <= last}
-    return len(stamps), _sim_steps(states) + 1
+    return len(stamps), int(round((span[1] - span[0]) * rate)) + 1
+
+
+def _name(p):
+    return os.path.basename(p.log)[:-4] if p.log else str(p.pid)
 
 
 def _cpu_times(procs):
-    """Return {process name: CPU seconds used so far} (Linux /proc; {} elsewhere)."""
+    """
+    Return {process name: CPU seconds used so far} (Linux /proc; {} elsewhere).
+
+    ``probe``: this process (the probe's executor and DDS threads; the main
+    thread only sleeps meanwhile).
+    """
     out = {}
     for p in procs:
         try:
@@ -266,8 +336,32 @@ def _cpu_times(procs):
                 fields = f.read().rsplit(')', 1)[1].split()
         except OSError:
             return {}
-        name = os.path.basename(p.log)[:-4] if p.log else str(p.pid)
-        out[name] = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+        out[_name(p)] = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    out['probe'] = time.process_time()
+    return out
+
+
+def _wakeups(procs):
+    """
+    Return {process name: voluntary context switches so far, every thread} ({} if unknown).
+
+    A thread that blocks (waits for a message, a futex, a sleep) switches
+    out voluntarily once per wait: per simulator step these count the
+    wake-ups of each process (its executor, DDS receive and event threads),
+    a figure the load of other jobs hardly moves.
+    """
+    out = {}
+    for p in procs:
+        total = 0
+        try:
+            for tid in os.listdir(f'/proc/{p.pid}/task'):
+                with open(f'/proc/{p.pid}/task/{tid}/status') as f:
+                    for line in f:
+                        if line.startswith('voluntary_ctxt_switches'):
+                            total += int(line.split()[1])
+        except OSError:
+            continue  # a thread ended meanwhile, or not Linux: that process unknown
+        out[_name(p)] = total
     return out
 
 
@@ -285,10 +379,11 @@ def _spin(executor, stop):
         executor.spin_once(timeout_sec=0.05)
 
 
-def _rtf(states):
-    if len(states) < 2:
+def _rtf(samples):
+    """Return simulated over wall time of [(wall, sim time)], None with fewer than 2."""
+    if len(samples) < 2 or samples[-1][0] <= samples[0][0]:
         return None
-    return (states[-1][1] - states[0][1]) / (states[-1][0] - states[0][0])
+    return (samples[-1][1] - samples[0][1]) / (samples[-1][0] - samples[0][0])
 
 
 def _latency(states, commands):
@@ -370,7 +465,8 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
                                                     pings=int(rate * seconds))
             log(f'  rclpy ping-pong ({settings.executor}): round trip median '
                 f'{pp.get("median_us", float("nan")):.0f} us, p99 '
-                f'{pp.get("p99_us", float("nan")):.0f} us; load {_load()}')
+                f'{pp.get("p99_us", float("nan")):.0f} us; CPU per round trip '
+                f'{_cpu_text(pp.get("cpu_us_per_rtt") or {})}; load {_load()}')
         cases = [(False, False, 'lockstep_rtf', 'without recording'),
                  (True, False, 'lockstep_rtf_recording', 'with recording')]
         if settings.tap_session:
@@ -382,19 +478,21 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
                 out[key + '_skipped'] = STARVED_RECORDER
                 log(f'  lockstep {label}: skipped: {STARVED_RECORDER}')
                 continue
-            states, _, cpu, recorded = _session('lockstep', record, seconds, warmup, weights,
-                                                rate, settings, tap=tap)
-            out[key] = _rtf(states)
+            _, _, cpu, recorded, rtf, wakes = _session('lockstep', record, seconds, warmup,
+                                                       weights, rate, settings, tap=tap)
+            out[key] = rtf
             out[key + '_loadavg'] = list(os.getloadavg())
             out[key + '_cpu_us_per_step'] = cpu
+            out[key + '_wakeups_per_step'] = wakes
             if record:
                 out[key + '_recorded'] = recorded
             log(f'  lockstep {label}: real-time factor {_fmt(out[key])}; CPU per step '
-                f'{_cpu_text(cpu)}; load {_load()}'
+                f'{_cpu_text(cpu)}; wake-ups per step {_wake_text(wakes)}; load {_load()}'
                 + (f'; recorded {recorded_text(recorded)}' if record else ''))
-        states, commands, cpu, _ = _session('realtime', False, seconds, warmup, weights,
-                                            rate, settings)
+        states, commands, cpu, _, _, wakes = _session('realtime', False, seconds, warmup,
+                                                      weights, rate, settings)
         out['realtime_cpu_us_per_step'] = cpu
+        out['realtime_wakeups_per_step'] = wakes
     finally:
         if hog:
             hog.__exit__(None, None, None)
@@ -408,7 +506,8 @@ def run(seconds=10.0, warmup=3.0, rate=500.0, log=print, settings=None, floor=Tr
         log(f'  realtime {rate:g} Hz: joint state -> command latency median '
             f'{out["latency"]["median_us"]:.0f} us, p99 {out["latency"]["p99_us"]:.0f} us, '
             f'{100 * (out["states_without_command"] or 0):.1f} % states without a command; '
-            f'CPU per step {_cpu_text(cpu)}; load {_load()}')
+            f'CPU per step {_cpu_text(cpu)}; wake-ups per step {_wake_text(wakes)}; '
+            f'load {_load()}')
     return out
 
 
@@ -440,6 +539,10 @@ def _fmt(v):
 
 def _cpu_text(cpu):
     return ', '.join(f'{k} {v:.0f} us' for k, v in cpu.items()) or 'n/a'
+
+
+def _wake_text(wakes):
+    return ', '.join(f'{k} {v:.2f}' for k, v in wakes.items()) or 'n/a'
 
 
 def _load():

@@ -15,7 +15,8 @@ Suites (default: all that are available):
   latency and the states without a command in realtime mode, each with the
   load average (dlc_ros.bench.pipeline; options ``--executor``,
   ``--diagnostics-decimation``, ``--joint-state-first``, ``--hog``,
-  ``--recorder-scheduling``, ``--loop-scheduling``, ``--no-tap-session``, ``--profile``,
+  ``--recorder-scheduling``, ``--loop-scheduling``, ``--no-tap-session``,
+  ``--probe-states``, ``--profile``,
   docs/realtime.md);
 - ``sweep`` (only when named): learning gain x leakage x prior seed x
   trajectory x controller grid in a pool of ``--workers`` processes, JSON,
@@ -124,6 +125,9 @@ def _parser():
                    help='skip the lockstep session recording with in-process taps '
                         '(record_tap: controller and simulator spool their per-step topics, '
                         'the recorder merges them)')
+    g.add_argument('--probe-states', action='store_true',
+                   help='lockstep: the probe reads every joint state and command too (one more '
+                        'DDS reader of each, as before; default: the simulator\'s /diagnostics)')
     g.add_argument('--hog', action='store_true',
                    help='run the pipeline suite next to one busy process per core')
     g.add_argument('--profile', metavar='DIR', default='',
@@ -316,7 +320,8 @@ def _suite_pipeline(args, out):
                                  profile_dir=args.profile,
                                  recorder_scheduling=args.recorder_scheduling,
                                  loop_scheduling=args.loop_scheduling,
-                                 tap_session=not args.no_tap_session)
+                                 tap_session=not args.no_tap_session,
+                                 probe_states=args.probe_states)
     seconds = args.seconds or (4.0 if args.quick else 10.0)
     res = pipeline.run(seconds=seconds, warmup=2.0 if args.quick else 3.0, log=_log,
                        settings=settings)
@@ -342,6 +347,9 @@ def _suite_pipeline(args, out):
         f'settings: {settings}',
         f'rclpy ping-pong floor (round trip):         median {_f(pp.get("median_us"), ".0f")}'
         f' us, p99 {_f(pp.get("p99_us"), ".0f")} us (load {load_of(pp)})',
+        '  CPU per round trip (each side takes one message and writes one): '
+        + (', '.join(f'{k} {v:.0f} us' for k, v in (pp.get('cpu_us_per_rtt') or {}).items())
+           or 'n/a'),
         f'lockstep real-time factor, no recording:   {rtf("lockstep_rtf")}'
         f' (load {load("lockstep_rtf_loadavg")})',
         'lockstep real-time factor, with recording: ' + (
@@ -366,6 +374,9 @@ def _suite_pipeline(args, out):
         cpu = res.get(key + '_cpu_us_per_step') or {}
         lines.append(f'CPU per simulator step, {label + ":":22s}'
                      + ', '.join(f'{k} {v:.0f} us' for k, v in cpu.items()))
+        wakes = res.get(key + '_wakeups_per_step') or {}
+        lines.append('  wake-ups (voluntary context switches) per step: '
+                     + ', '.join(f'{k} {v:.2f}' for k, v in wakes.items()))
     if args.profile:
         for name in sorted(os.listdir(args.profile)):
             if name.endswith('.prof'):
