@@ -354,9 +354,9 @@ class SimNode(Node):
         if self._pub_clock.get_subscription_count():
             self._pub_clock.publish(msgs.fill_clock(t_ns))
         if (self._marker_gate.due(t_ns) and self._pub_markers.get_subscription_count()):
-            self._pub_markers.publish(self._markers.build(sm.stamp(t_ns), sim.q,
-                                                          sim.true_point_position,
-                                                          sim.jacobian()))
+            self._pub_markers.publish(self._markers.build_bytes(sm.split_ns(t_ns), sim.q,
+                                                                sim.true_point_position,
+                                                                sim.jacobian()))
         self._last_publish_wall = time.monotonic()
 
     def _publish_joint_state(self, t_ns):

@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 from visualization_msgs.msg import Marker
 
+from builtin_interfaces.msg import Time
+from rclpy.serialization import deserialize_message, serialize_message
+from visualization_msgs.msg import MarkerArray
+
 from dlc_ros import robots
+from dlc_ros.ros import marker_cdr
 from dlc_ros.ros import markers as mk
 from sim_bridge.sim_markers import SimMarkers
 
@@ -81,6 +86,58 @@ def test_sim_markers_draw_the_arm_from_forward_kinematics():
     assert len(draw.trail) == 0
 
 
+def _same_message(data, msg):
+    """
+    Tell whether ``data`` is ``msg`` serialized: same length, every field equal.
+
+    Not the same bytes: rclpy (Fast CDR) leaves its alignment padding
+    uninitialised (two serializations of one message differ there), the
+    writer zeroes it.
+    """
+    want = serialize_message(msg)
+    return len(data) == len(want) and (deserialize_message(data, type(msg))
+                                       == deserialize_message(want, type(msg)))
+
+
+def test_sim_markers_bytes_are_what_rclpy_serializes():
+    robot = robots.get('ur5e')
+    as_msg, as_bytes = SimMarkers(robot, trail_length=4), SimMarkers(robot, trail_length=4)
+    rng = np.random.default_rng(3)
+    for i in range(7):  # the trail fills up, then slides
+        q = robot.home + rng.normal(scale=0.3, size=robot.num_joints)
+        J = robot.position_jacobian(q)
+        if i == 5:
+            J = np.full_like(J, np.nan)  # the ellipsoid becomes a DELETE
+        tip = robot.tool0_position(q)
+        stamp = Time(sec=12 + i, nanosec=3_000_000 * i)
+        data = as_bytes.build_bytes((stamp.sec, stamp.nanosec), q, tip, J)
+        assert _same_message(data, as_msg.build(stamp, q, tip, J)), i
+    msg = deserialize_message(data, MarkerArray)
+    assert len(msg.markers[3].points) == 4
+    assert msg.markers[4].action == Marker.ADD  # finite J again after the DELETE
+
+
+def test_marker_writer_matches_every_builder():
+    stamp = Time(sec=5, nanosec=7)
+    pts = np.arange(12.0).reshape(4, 3) * 0.1
+    J = np.array([[0.1, 0.2, 0.0], [0.0, 0.3, 0.1], [0.2, 0.0, 0.4]])
+    w = marker_cdr.MarkerArrayWriter()
+    w.add('arm', Marker.LINE_STRIP, (5, 7), (0.01, 0.0, 0.0), points=pts)
+    w.add('joints', Marker.SPHERE_LIST, (5, 7), (0.06,) * 3, points=pts[:1])
+    w.add('tool', Marker.SPHERE, (5, 7), (0.02,) * 3, position=(0.1, -0.2, 0.3))
+    w.add('trail', Marker.LINE_STRIP, (5, 7), (0.003, 0.0, 0.0), points=np.zeros((0, 3)))
+    w.ellipsoid('jacobian_learned', (5, 7), (0.4, 0.5, 0.6), J)
+    w.add('desired_path', Marker.SPHERE, (5, 7), action=Marker.DELETE)
+    want = mk.array([mk.line_strip('arm', stamp, pts, 0.01),
+                     mk.sphere_list('joints', stamp, pts[:1], 0.06),
+                     mk.sphere('tool', stamp, (0.1, -0.2, 0.3), 0.02),
+                     mk.line_strip('trail', stamp, (), 0.003),
+                     mk.ellipsoid('jacobian_learned', stamp, (0.4, 0.5, 0.6), J),
+                     mk.delete('desired_path', stamp)])
+    assert _same_message(w.bytes(), want)
+    assert _same_message(marker_cdr.MarkerArrayWriter().bytes(), MarkerArray())
+
+
 class _FakeNode:
     def __init__(self):
         self.published = []
@@ -98,14 +155,24 @@ class _FakeNode:
 
 
 def test_controller_markers_delete_the_path_when_the_trajectory_is_dropped():
-    from builtin_interfaces.msg import Time
     from dlc_ros.nodes.controller_markers import ControllerMarkers
     node = _FakeNode()
     draw = ControllerMarkers(node)
-    draw.set_path(np.zeros((5, 3)))
-    draw.on_step(Time(sec=1), np.zeros(3), np.zeros(3), np.eye(3))
-    assert {m.ns for a in node.published for m in a.markers} == {
-        'desired_path', 'desired', 'jacobian_learned'}
+    path = np.arange(15.0).reshape(5, 3)
+    draw.set_path(path)
+    draw.on_step(Time(sec=1), np.ones(3), np.zeros(3), np.eye(3))
+    # the per-step markers go out serialized: what rclpy sends for the same messages
+    path_msg, step_msg = node.published
+    assert _same_message(path_msg, mk.array([mk.line_strip('desired_path', Time(sec=1), path,
+                                                           0.002)]))
+    assert _same_message(step_msg, mk.array([
+        mk.sphere('desired', Time(sec=1), np.zeros(3), 0.015),
+        mk.ellipsoid('jacobian_learned', Time(sec=1), np.ones(3), np.eye(3))]))
+    node.published.clear()
+    draw.on_step(Time(sec=2, nanosec=4), np.ones(3), np.zeros(3), np.eye(3))
+    restamped = deserialize_message(node.published[0], MarkerArray)  # the path, re-stamped
+    assert restamped.markers[0].ns == 'desired_path'
+    assert restamped.markers[0].header.stamp == Time(sec=2, nanosec=4)
     node.published.clear()
     draw.sync(True, Time(sec=2))
     assert not node.published

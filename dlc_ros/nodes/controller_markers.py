@@ -8,13 +8,18 @@ desired path of the active trajectory (at most PATH_POINTS points) when a
 trajectory is accepted and then once per PATH_PERIOD s, so a viewer joining
 or seeking in a recording finds it; deleted (with x_d and the ellipsoid)
 when the controller drops its trajectory, so nothing shows a path that is
-no longer followed.
+no longer followed.  The per-step markers go out serialized
+(dlc_ros.ros.marker_cdr: no rclpy message per Point), the path serialized
+once per trajectory and re-stamped in place.
 """
+
+import struct
 
 import numpy as np
 from visualization_msgs.msg import MarkerArray
 
 from dlc_ros.contract import CONTROLLER_MARKERS
+from dlc_ros.ros import marker_cdr
 from dlc_ros.ros import markers as mk
 from dlc_ros.ros.qos import COMMAND_QOS
 
@@ -23,6 +28,10 @@ PATH_POINTS = 1000
 PATH_PERIOD = 1.0  # s
 PATH_WIDTH = 0.002  # m
 DESIRED_DIAMETER = 0.015  # m
+#: where the first marker's header stamp sits in a serialized MarkerArray (encapsulation,
+#: marker count)
+_FIRST_STAMP = 8
+_STAMP = struct.Struct('<iI')
 
 
 class ControllerMarkers:
@@ -58,15 +67,20 @@ class ControllerMarkers:
         t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
         if not self.pub.get_subscription_count():
             return  # nobody draws them (volatile: a viewer joining gets the next ones)
+        sec_nsec = (stamp.sec, stamp.nanosec)
         if self._path is not None and self._path_gate.due(t_ns):
             if self._path_msg is None:
-                self._path_msg = mk.array([mk.line_strip('desired_path', stamp, self._path,
-                                                         PATH_WIDTH)])
-            self._path_msg.markers[0].header.stamp = stamp
-            self.pub.publish(self._path_msg)
+                path = marker_cdr.MarkerArrayWriter()
+                path.add('desired_path', mk.Marker.LINE_STRIP, sec_nsec,
+                         (PATH_WIDTH, 0.0, 0.0), points=self._path)
+                self._path_msg = bytearray(path.bytes())
+            _STAMP.pack_into(self._path_msg, _FIRST_STAMP, *sec_nsec)
+            self.pub.publish(bytes(self._path_msg))
         if self._gate.due(t_ns):
             if x is None:
                 x = np.add(x_d, tracking_error)
-            self.pub.publish(mk.array([
-                mk.sphere('desired', stamp, x_d, DESIRED_DIAMETER),
-                mk.ellipsoid('jacobian_learned', stamp, x, jacobian)]))
+            out = marker_cdr.MarkerArrayWriter()
+            out.add('desired', mk.Marker.SPHERE, sec_nsec, (DESIRED_DIAMETER,) * 3,
+                    position=x_d)
+            out.ellipsoid('jacobian_learned', sec_nsec, x, jacobian)
+            self.pub.publish(out.bytes())
