@@ -46,3 +46,13 @@ def ros(ros_domain):
         yield harness
     finally:
         harness.close()
+
+
+@pytest.fixture
+def ros_lean(ros_domain):
+    """Give a RosHarness spinning the nodes' own executor (dlc_ros.ros.lean_executor)."""
+    harness = RosHarness(ros_domain, executor='lean')
+    try:
+        yield harness
+    finally:
+        harness.close()

@@ -2,8 +2,9 @@
 Helpers for tests that talk to real nodes over real topics.
 
 * :class:`RosHarness` owns a private ``rclpy`` context (never the global one),
-  a single-threaded executor spinning in a background thread, and the nodes
-  added to it; it tears them down in order.
+  a single-threaded executor spinning in a background thread (rclpy's, or
+  the nodes' own ``lean`` one: ``executor``, or ``DLC_TEST_EXECUTOR`` in the
+  environment), and the nodes added to it; it tears them down in order.
 * :func:`wait_for` polls a condition with a deadline instead of sleeping.
 * :class:`NodeProcess` runs an executable (``python -m module``) as a child
   process in the test's ROS domain and stops it with SIGINT, then SIGKILL.
@@ -18,7 +19,8 @@ import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+
+from dlc_ros.ros.executors import make_executor
 
 
 def wait_for(predicate, timeout=10.0, what='condition', period=0.01):
@@ -36,13 +38,14 @@ def wait_for(predicate, timeout=10.0, what='condition', period=0.01):
 class RosHarness:
     """A private ROS context with a background executor."""
 
-    def __init__(self, domain_id):
+    def __init__(self, domain_id, executor=None):
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         # Single-threaded: rclpy's MultiThreadedExecutor hands callbacks over with
         # delays of up to ~100 ms here, which stalls a lockstep loop; the nodes'
-        # own executables spin single-threaded too.
-        self.executor = SingleThreadedExecutor(context=self.context)
+        # own executables spin single-threaded too (the lean executor by default).
+        kind = executor or os.environ.get('DLC_TEST_EXECUTOR', 'single')
+        self.executor = make_executor(kind, context=self.context)
         self._nodes = []
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()

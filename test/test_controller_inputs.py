@@ -26,6 +26,15 @@ def rig(ros):
     return node, robot
 
 
+@pytest.fixture
+def lean_rig(ros_lean):
+    """The rig under the nodes' own executor: the pose wakes it only while a state waits."""
+    node = make_controller(ros_lean)
+    robot = FakeRobot(ros_lean)
+    robot.wait_connected()
+    return node, robot
+
+
 def _assert_zero(cmd):
     assert cmd.shape == (6,)
     np.testing.assert_array_equal(cmd, np.zeros(6))
@@ -134,8 +143,9 @@ def test_bad_dt_gives_zero_and_warn(rig):
     assert 'trajectory dropped' in node.board.status[1]
 
 
-def test_pose_synchronisation_and_stale_pose(rig):
-    node, robot = rig
+@pytest.mark.parametrize('which', ['rig', 'lean_rig'])
+def test_pose_synchronisation_and_stale_pose(which, request):
+    node, robot = request.getfixturevalue(which)
     robot.send_trajectory([0.0], [tool0_position(robot.q) + [0.0, 0.0, 0.001]])
     wait_for(lambda: node.board.counter('accepted_trajectories') == 1, 5, 'trajectory')
     # joint state first: the controller waits for the pose with the same stamp

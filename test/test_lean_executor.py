@@ -163,3 +163,40 @@ def test_shutdown_wakes_a_blocking_spin(ros_domain):
     rclpy.try_shutdown(context=ctx)
     assert done.wait(5.0), 'spin() did not return after the context shut down'
     node.destroy_node()
+
+
+@pytest.mark.ros
+def test_services_are_served_while_messages_keep_the_executor_busy(lean):
+    # the waits of a busy loop leave the services out for at most SERVICE_POLL_PERIOD
+    ctx, ex, _ = lean
+    node = _node(ctx, ex, 'lean_g')
+    got = []
+    node.create_subscription(Float64MultiArray, '/lean/g', lambda m: got.append(1), 10)
+    node.create_service(Trigger, '/lean/g_trigger',
+                        lambda req, resp: setattr(resp, 'success', True) or resp)
+    pub = node.create_publisher(Float64MultiArray, '/lean/g', 10)
+    client_node = rclpy.create_node('lean_g_client', context=ctx)
+    client = client_node.create_client(Trigger, '/lean/g_trigger')
+    assert client.wait_for_service(timeout_sec=10.0)
+    wait_for(lambda: pub.get_subscription_count() == 1, 10.0, 'the subscription')
+    other = make_executor('lean', context=ctx)
+    other.add_node(client_node)
+    stop = threading.Event()
+
+    def flood():
+        while not stop.is_set():
+            pub.publish(Float64MultiArray(data=[1.0]))
+            time.sleep(0.0005)
+    thread = threading.Thread(target=flood, daemon=True)
+    thread.start()
+    try:
+        for _ in range(5):
+            future = client.call_async(Trigger.Request())
+            other.spin_until_future_complete(future, timeout_sec=10.0)
+            assert future.done() and future.result().success
+    finally:
+        stop.set()
+        thread.join(timeout=5.0)
+        other.shutdown(timeout_sec=1.0)
+        client_node.destroy_node()
+    assert got

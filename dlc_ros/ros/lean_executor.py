@@ -20,6 +20,10 @@ executor:
   stay pending until taken) every EVENT_POLL_PERIOD s instead of on every
   wait: each event handler costs Python calls per wait, and a node has two
   per publisher and subscription;
+- waits on the services (a node has six of rclpy's parameter services
+  besides its own) only every SERVICE_POLL_PERIOD s: a request waits at
+  most that long (a wait without them is cut short at the next look), and
+  the waits of the control loop skip their handles;
 - with ``drain`` (the recorder), takes every queued message of a ready
   subscription in that wait: one wake-up for a batch;
 - calls plain subscription and timer callbacks directly; services,
@@ -47,6 +51,8 @@ from rclpy.utilities import timeout_sec_to_nsec
 _MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
 #: s between two looks at the QoS events (they stay pending until taken)
 EVENT_POLL_PERIOD = 0.1
+#: s between two waits that include the services (a request waits at most this long)
+SERVICE_POLL_PERIOD = 0.01
 #: most messages taken from one subscription in one wait with ``drain``
 DRAIN_LIMIT = 1000
 
@@ -75,9 +81,10 @@ class _Entities:
             len(self.subs) + counts[0], len(self.guards) + 2 + counts[1],
             len(self.timers) + counts[2], len(self.clients) + counts[3],
             len(self.services) + counts[4], counts[5], executor.context.handle)
-        # what the wait holds in use (not destroyed during it)
-        self.handles = ([e.handle for _, e in self.subs + self.timers + self.services
-                         + self.clients + self.guards]
+        # what the wait holds in use (not destroyed during it); the services only when
+        # they are waited on
+        self.handles = ([e.handle for _, e in self.subs + self.timers + self.clients
+                         + self.guards]
                         + [g.handle for g in self.own_guards] + [executor.context.handle])
         self.sub_handles = [s.handle for _, s in self.subs]
         self.timer_handles = [t.handle for _, t in self.timers]
@@ -91,12 +98,15 @@ class _Entities:
 class LeanExecutor(Executor):
     """Single-threaded executor: one cached wait set, every ready callback per wait."""
 
-    def __init__(self, *, context=None, drain=False):
+    def __init__(self, *, context=None, drain=False, service_poll=SERVICE_POLL_PERIOD):
         super().__init__(context=context)
         #: take every queued message of a ready subscription per wait (a recorder), not one
         self.drain = drain
+        #: s between two waits on the services (0: every wait)
+        self.service_poll = service_poll
         self._entities = None
         self._next_event_poll = 0.0
+        self._next_service_poll = 0.0
 
     # -- rclpy Executor API -------------------------------------------------
     def spin_once(self, timeout_sec=None):
@@ -174,9 +184,21 @@ class LeanExecutor(Executor):
                 left = self._next_event_poll - now
                 if timeout_sec is None or timeout_sec < 0 or timeout_sec > left:
                     timeout_sec = left
+        services = ()
+        if ent.services:
+            if now >= self._next_service_poll:
+                self._next_service_poll = now + self.service_poll
+                services = ent.service_handles
+            else:  # wake for the next look at the services at the latest
+                left = self._next_service_poll - now
+                if timeout_sec is None or timeout_sec < 0 or timeout_sec > left:
+                    timeout_sec = left
         entered = []
         try:
             for h in ent.handles:
+                h.__enter__()
+                entered.append(h)
+            for h in services:
                 h.__enter__()
                 entered.append(h)
             for w in waitables:
@@ -195,7 +217,7 @@ class LeanExecutor(Executor):
                 ws.add_subscription(h)
             for h in ent.timer_handles:
                 ws.add_timer(h)
-            for h in ent.service_handles:
+            for h in services:
                 ws.add_service(h)
             for h in ent.client_handles:
                 ws.add_client(h)
@@ -210,7 +232,7 @@ class LeanExecutor(Executor):
                 raise ExternalShutdownException()
             subs_ready = ws.get_ready_entities('subscription')
             timers_ready = ws.get_ready_entities('timer') if ent.timers else ()
-            services_ready = ws.get_ready_entities('service') if ent.services else ()
+            services_ready = ws.get_ready_entities('service') if services else ()
             clients_ready = ws.get_ready_entities('client') if ent.clients else ()
             guards_ready = ws.get_ready_entities('guard_condition')
             waitables_ready = [w for w in waitables if w.is_ready(ws)] if waitables else ()
