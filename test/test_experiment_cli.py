@@ -134,3 +134,27 @@ def test_session_spec_of_the_panda_gives_sim_and_controller_its_params_file(tmp_
     assert robot_file.endswith('robot_panda.yaml')
     assert robot_file in spec['controller_ros_args'] and robot_file in spec['sim_ros_args']
     assert 'robot=panda' in spec['recorder_args']
+
+
+def test_session_spec_records_the_per_step_topics_in_process_by_default(tmp_path):
+    from dlc_ros.recording.tap import tapped_topics
+    args = argparse.Namespace(out=str(tmp_path), period=8.0, laps=1, no_learning=False,
+                              mode='lockstep', config=None, condition='ideal',
+                              kp_ramp_start='lemniscate', robot='ur5e')
+    plan = experiment.make_plan(8.0, 1)
+    assert experiment.build_parser().parse_args([]).recording == 'tap'
+    # a caller without the option (soak watches its MCAP grow) records over DDS
+    dds = experiment.session_spec(args, 'tracking', '/w.npz', plan, 2)
+    assert '--tapped' not in dds['recorder_args'] and not dds['tap_files']
+    assert not any(a.startswith('record_tap:=') for a in dds['controller_ros_args'])
+    args.recording = 'tap'
+    spec = experiment.session_spec(args, 'tracking', '/w.npz', plan, 2)
+    run_dir = tmp_path / 'tracking'
+    ctrl, sim = str(run_dir / 'controller.tap'), str(run_dir / 'sim.tap')
+    assert f'record_tap:={ctrl}' in spec['controller_ros_args']
+    assert f'record_tap:={sim}' in spec['sim_ros_args']
+    rec = spec['recorder_args']
+    assert rec[rec.index('--merge') + 1:rec.index('--merge') + 3] == [ctrl, sim]
+    tapped = rec[rec.index('--tapped') + 1:rec.index('--merge')]
+    assert tapped == tapped_topics() == spec['tapped']
+    assert sorted(spec['tap_files']) == sorted([ctrl, sim])

@@ -109,13 +109,20 @@ class Children:
                 raise ChildError(f'{child.name} exited with code {code} (log '
                                  f'{child.log_path}):\n{tail(child.log_path)}')
 
-    def stop(self, order):
-        """Stop the children named in ``order`` first, then the rest; return exit codes."""
+    def stop(self, order, timeouts=None):
+        """
+        Stop the children named in ``order`` first, then the rest; return exit codes.
+
+        ``timeouts``: {name: s to wait after SIGINT} for children that need
+        longer than the default to finish (Child.stop).
+        """
         names = [n for n in order if n in self.items]
         names += [n for n in self.items if n not in names]
         codes = {}
         for name in names:
-            codes[name] = self.items[name].stop()
+            wait = (timeouts or {}).get(name)
+            codes[name] = (self.items[name].stop() if wait is None
+                           else self.items[name].stop(timeout=wait))
         return codes
 
 

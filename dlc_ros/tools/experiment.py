@@ -8,7 +8,7 @@ Run the paper's experiment in simulation (executable ``experiment``).
                [--robot ur5e|panda]
                [--mode lockstep|realtime] [--weights FILE] [--no-learning] [--config YAML]
                [--condition ideal|camera|tool|camera+tool]
-               [--kp-ramp-start lemniscate|plan]
+               [--kp-ramp-start lemniscate|plan] [--recording tap|dds]
 
 Section 4 of Matsuno and Cheah, end to end over ROS 2: pre-train near home
 (``pretrain``, cached as DIR/pretrained.npz), then per variant start the
@@ -30,6 +30,15 @@ the 15 s of moves here k_p is the controller's ``kp_before_ramp``, kp_final
 in config/region.yaml (held at k_0 instead, the error grew to 40-70 mm on the
 way and region control lost the arm; docs/gains.md).  ``plan`` starts the
 ramp with the trajectory at home, so k_p is 8.4 when the lemniscate starts.
+
+``--recording`` (default ``tap``): the controller and the simulator record
+their per-step topics in-process (``record_tap``, dlc_ros.recording.tap)
+and the recorder merges those spools into DIR/<variant>/run.mcap at its
+stop (the spools are deleted after a clean merge); it subscribes only the
+other topics (/diagnostics, markers, trajectory, /rosout).  Same recording,
+a faster lockstep run: every per-step topic over DDS costs each node a
+write to the recorder's process per step (docs/realtime.md).  ``dds``
+records every topic over DDS, as before.
 
 ``--robot`` (default ``ur5e``, the paper's arm) picks the robot description
 (dlc_ros.robots): the simulator and the controller get
@@ -123,10 +132,14 @@ def ensure_weights(args, log):
 def session_spec(args, variant, weights, plan, num_modules):
     """Return the run_session spec of one variant."""
     from dlc_ros.contract import contract_topics
+    from dlc_ros.recording.tap import tapped_topics
     run_dir = os.path.abspath(os.path.join(args.out, variant))
     os.makedirs(run_dir, exist_ok=True)
     mcap = os.path.join(run_dir, 'run.mcap')
-    for stale in (mcap,):
+    # callers without the option (soak: it watches the MCAP grow) record over DDS
+    tap = getattr(args, 'recording', 'dds') == 'tap'
+    taps = {k: os.path.join(run_dir, f'{k}.tap') for k in ('controller', 'sim')} if tap else {}
+    for stale in (mcap, *taps.values()):
         if os.path.exists(stale):
             os.remove(stale)
     lap_start = START + plan.shape_start
@@ -155,6 +168,12 @@ def session_spec(args, variant, weights, plan, num_modules):
         sim += lockstep_sim_args(end)
         ctrl += [a for name in ('joint_state_timeout', 'pose_timeout')
                  for a in ('-p', f'{name}:={LOCKSTEP_WATCHDOG!r}')]
+    tapped, merge = [], []
+    if tap:  # the per-step topics recorded in-process, merged by the recorder at its stop
+        ctrl += ['-p', f'record_tap:={taps["controller"]}']
+        sim += ['-p', f'record_tap:={taps["sim"]}']
+        tapped = tapped_topics()
+        merge = ['--tapped', *tapped, '--merge', taps['controller'], taps['sim']]
     return dict(
         name=variant, run_dir=run_dir, log_dir=os.path.join(run_dir, 'logs'), mcap=mcap,
         plan=plan, start=START, end=end, lap_start=lap_start,
@@ -162,7 +181,8 @@ def session_spec(args, variant, weights, plan, num_modules):
         sim_events=events,
         topics=contract_topics(num_modules),
         recorder_args=['--output', mcap, '--topics', *contract_topics(num_modules),
-                       '--metadata', *[f'{k}={v}' for k, v in meta.items()]],
+                       '--metadata', *[f'{k}={v}' for k, v in meta.items()], *merge],
+        tapped=tapped, tap_files=list(taps.values()),
         timeout=30.0, startup_timeout=60.0,
         # realtime: the simulator's clock runs from its start, so it may start only once the
         # controller holds the plan (a long plan takes seconds to convert; lockstep waits anyway)
@@ -237,6 +257,10 @@ def build_parser():
                         't/T; default) or plan (starts with the trajectory at home)')
     p.add_argument('--robot', choices=robots.ROBOTS, default=robots.DEFAULT_ROBOT,
                    help='robot description (default ur5e, the paper\'s arm)')
+    p.add_argument('--recording', choices=('tap', 'dds'), default='tap',
+                   help='tap (default): controller and simulator record their per-step '
+                        'topics in-process and the recorder merges them; dds: the recorder '
+                        'subscribes every topic')
     return p
 
 

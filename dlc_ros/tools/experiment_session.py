@@ -20,6 +20,8 @@ The placeholders go once the real publishers are there.  Stop: controller
 (zero command), simulator, recorder (finishes the MCAP).
 """
 
+import fnmatch
+import os
 import threading
 import time
 
@@ -50,6 +52,8 @@ PLACEHOLDER_QOS = COMMAND_QOS
 #: match is still delivered.
 ROSOUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: s the recorder gets to stop when it merges tap spools (a 3-lap run: ~0.5 million messages)
+MERGE_TIMEOUT = 300.0
 
 
 class Monitor:
@@ -140,7 +144,10 @@ def run_session(spec, log=print):
 
     ``spec`` keys: name, run_dir, log_dir, mcap, plan, start (S0), end (sim s to run to),
     controller_ros_args, sim_ros_args, recorder_args, topics, timeout (wall s without
-    progress), startup_timeout.
+    progress), startup_timeout; optional: tapped (fnmatch patterns of the topics the
+    nodes record in-process, dlc_ros.recording.tap: the recorder does not subscribe
+    them) and tap_files (their spools, removed once the recorder merged them and
+    exited 0).
     """
     ctx = Context()
     # the experiment's own signal handling (KeyboardInterrupt) stops the children
@@ -161,7 +168,10 @@ def run_session(spec, log=print):
         up = spec['startup_timeout']
         # no use_sim_time: the recorder's discovery timer must run before /clock exists
         children.start('recorder', 'dlc_ros.recording.recorder_node', spec['recorder_args'])
+        tapped = spec.get('tapped', ())
         for topic in spec['topics']:
+            if any(fnmatch.fnmatchcase(topic, pattern) for pattern in tapped):
+                continue  # recorded by its node (record_tap), never subscribed
             wait_until(lambda t=topic: monitor.subscribed_by(t, 'recorder'), up,
                        f'the recorder to subscribe {topic}', children)
         children.start('controller', 'dlc_ros.nodes.controller_node', (),
@@ -188,7 +198,10 @@ def run_session(spec, log=print):
         _follow(monitor, children, spec, log)
         out['sim_time'] = monitor.sim_time
     finally:
-        out['exit_codes'] = children.stop(['controller', 'sim', 'recorder'])
+        # the recorder copies the tap spools into the MCAP at its stop: give it the time
+        out['exit_codes'] = children.stop(
+            ['controller', 'sim', 'recorder'],
+            timeouts={'recorder': MERGE_TIMEOUT} if spec.get('tap_files') else None)
         out['wall'] = time.monotonic() - t_wall
         out['controller_errors'] = sorted(set(monitor.controller_errors))
         out['sim_events'] = monitor.applied
@@ -200,6 +213,11 @@ def run_session(spec, log=print):
     if out['exit_codes'].get('recorder') not in (0, None):
         raise ChildError(f'recorder exited with code {out["exit_codes"]["recorder"]} '
                          f'(log {children.items["recorder"].log_path})')
+    for path in spec.get('tap_files', ()):  # merged into the MCAP: the copy is redundant
+        try:
+            os.remove(path)
+        except OSError:
+            pass
     return out
 
 
