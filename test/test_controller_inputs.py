@@ -28,7 +28,7 @@ def rig(ros):
 
 @pytest.fixture
 def lean_rig(ros_lean):
-    """The rig under the nodes' own executor: the pose wakes it only while a state waits."""
+    """Give the rig spinning under the nodes' own executor (dlc_ros.ros.lean_executor)."""
     node = make_controller(ros_lean)
     robot = FakeRobot(ros_lean)
     robot.wait_connected()
