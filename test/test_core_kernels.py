@@ -9,8 +9,9 @@ deep_region (the experiment's settings and the paper's), the Euler and the
 bounded weight step, eqP1, the error limits, tanh, learning off, a jittery
 dt with a clamped step, and A0.  The error paths (the kernel hands them to
 the numpy step) must give the numpy results and latches, no step may
-compile (every signature exists after construction), and without numba
-the package runs numpy.
+compile (every signature exists after construction), a result (or an array
+of it) kept by the caller must keep its values while the others are
+reused, and without numba the package runs numpy.
 """
 
 import subprocess
@@ -257,6 +258,41 @@ def test_no_step_compiles_whatever_the_inputs_layout():
             assert ctrl.step(*args).ok
     after = [len(f.signatures) for f in entries]
     assert after == before and deep._fast.fallbacks == 0 and oracle._fast.fallbacks == 0
+
+
+@needs_numba
+@pytest.mark.parametrize('kind', ['deep', 'oracle'])
+def test_results_are_reused_only_when_nobody_holds_them(kind):
+    teacher = teacher_network()
+    cfg = ControllerConfig.tracking(core_kernel='numba')
+    ctrl = (DeepJacobianController(cfg) if kind == 'deep' else
+            KnownJacobianController(cfg, 3, 3, jacobian_fn=teacher.jacobian))
+    ctrl.reset(np.zeros(3))
+    kept, views = [], []
+    for i in range(40):
+        x_d, xdot_d = lemniscate(i * DT, 2.0)
+        res = ctrl.step(Q0 + 0.01 * np.sin(i), np.full(3, 0.01 * i), np.zeros(3), x_d,
+                        xdot_d, DT, i * DT)
+        assert res.ok, res.reason
+        if i % 5 == 0:                # the result kept
+            kept.append((res, res.qdot.copy(), res.kp, res.tracking_error.copy()))
+        elif i % 5 == 1:              # only an array of it kept
+            views.append((res.tracking_error, res.tracking_error.copy()))
+        del res
+    for res, qdot, kp, err in kept:
+        np.testing.assert_array_equal(res.qdot, qdot)
+        np.testing.assert_array_equal(res.tracking_error, err)
+        assert res.kp == kp
+    for view, values in views:
+        np.testing.assert_array_equal(view, values)
+    assert len({id(r[0]) for r in kept}) == len(kept)
+    kept.clear()
+    views.clear()
+    for i in range(12):               # nothing kept now: every step reuses a ring result
+        ring = {id(r) for r in ctrl._fast._ring}     # alive in the ring: ids are unique
+        res = ctrl.step(Q0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), DT, 0.1)
+        assert res.ok and id(res) in ring
+        del res
 
 
 def test_without_numba_auto_runs_numpy_and_numba_is_refused(monkeypatch):

@@ -581,7 +581,8 @@ class DeepKernel(Kernel):
         if code == _LEARNED:              # the new weights are the other set: swap the views
             self._cur = cur = 1 - self._cur
             self._W, self._Wo, views = self._sets[cur]
-            net.W, net.Wo = self._W[:], self._Wo[:]
+            net.W[:] = self._W            # in the network's own lists: no new list
+            net.Wo[:] = self._Wo
             ctrl._norm_arrays, ctrl._norm_values = views, self._norms
         elif not code:                    # kernels.FELL_BACK: nothing committed
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
@@ -625,7 +626,8 @@ class DeepKernel(Kernel):
         if code == _LEARNED:
             self._cur = cur = 1 - self._cur
             self._W, self._Wo, views = self._sets[cur]
-            ctrl.network.W, ctrl.network.Wo = self._W[:], self._Wo[:]
+            ctrl.network.W[:] = self._W
+            ctrl.network.Wo[:] = self._Wo
             ctrl._norm_arrays, ctrl._norm_values = views, self._norms
         elif not code:
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
