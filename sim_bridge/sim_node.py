@@ -123,6 +123,11 @@ class SimNode(Node):
                     (self._pub_jac, contract.SIM_JACOBIAN)))
         self._pub_diag = topics.publisher(self, contract.DIAGNOSTICS)
         self._pub_markers = topics.publisher(self, contract.SIM_MARKERS)
+        # the per-period gates and writes, without rclpy's Python wrapper per call
+        self._out = {name: (topics.subscription_counter(pub), topics.bytes_publisher(pub))
+                     for name, pub in (('js', self._pub_js), ('pose', self._pub_pose),
+                                       ('clock', self._pub_clock), ('jac', self._pub_jac),
+                                       ('markers', self._pub_markers))}
         self._markers = SimMarkers(self.sim.robot, self.p['marker_trail_length'])
         self._marker_gate = mk.RateGate(self.p['marker_rate'])
         self._msgs = sm.StateMessages(self.sim.joint_names)
@@ -334,7 +339,7 @@ class SimNode(Node):
         # The controller's inputs (pose, Jacobian, joint state) go first and the rest
         # (/clock, markers) after: with a recorder every write to it costs this process
         # ~40-80 us, which then overlaps with the controller's step instead of delaying it.
-        sim, msgs = self.sim, self._msgs
+        sim, msgs, out = self.sim, self._msgs, self._out
         t_ns = sim.step_count * self._period_ns
         last = self.p['joint_state_last']
         if not last:
@@ -344,26 +349,29 @@ class SimNode(Node):
             if drop > 0.0 and self._drop_rng.random() < drop:
                 self._counts['pose_dropped'] += 1
                 continue
-            if self._pub_pose.get_subscription_count():
-                self._pub_pose.publish(msgs.fill_pose(sample.stamp_step * self._period_ns,
-                                                      sample.position, sample.quaternion))
-        if self.p['publish_jacobian'] and self._pub_jac.get_subscription_count():
-            self._pub_jac.publish(msgs.fill_jacobian(sim.jacobian()))
+            count, write = out['pose']
+            if count():
+                write(msgs.fill_pose(sample.stamp_step * self._period_ns, sample.position,
+                                     sample.quaternion))
+        count, write = out['jac']
+        if self.p['publish_jacobian'] and count():
+            write(msgs.fill_jacobian(sim.jacobian()))
         if last:    # the controller steps on the joint state: the rest of the step is there
             self._publish_joint_state(t_ns)
-        if self._pub_clock.get_subscription_count():
-            self._pub_clock.publish(msgs.fill_clock(t_ns))
-        if (self._marker_gate.due(t_ns) and self._pub_markers.get_subscription_count()):
-            self._pub_markers.publish(self._markers.build_bytes(sm.split_ns(t_ns), sim.q,
-                                                                sim.true_point_position,
-                                                                sim.jacobian()))
+        count, write = out['clock']
+        if count():
+            write(msgs.fill_clock(t_ns))
+        count, write = out['markers']
+        if self._marker_gate.due(t_ns) and count():
+            write(self._markers.build_bytes(sm.split_ns(t_ns), sim.q, sim.true_point_position,
+                                            sim.jacobian()))
         self._last_publish_wall = time.monotonic()
 
     def _publish_joint_state(self, t_ns):
         sim = self.sim
-        if self._pub_js.get_subscription_count():
-            self._pub_js.publish(self._msgs.fill_joint_state(t_ns, sim.measured_q, sim.qdot,
-                                                             sim.effort))
+        count, write = self._out['js']
+        if count():
+            write(self._msgs.fill_joint_state(t_ns, sim.measured_q, sim.qdot, sim.effort))
 
     def _publish_diagnostics(self):
         now, steps = time.monotonic(), self.sim.step_count

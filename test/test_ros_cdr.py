@@ -138,3 +138,41 @@ def test_every_truncation_of_a_joint_state_raises_cdr_error():
         with pytest.raises(cdr.CdrError):
             cdr.JointStateDecoder().decode(data[:n])
     assert cdr.JointStateDecoder().decode(data[:end]) == full
+
+
+def test_decoders_read_a_repeated_layout_at_the_same_offsets():
+    # the fast path (same size and layout as the last message) gives what the fields give
+    names = ['a', 'bb', 'ccc']
+    tpl = cdr.JointStateTemplate(names, frame_id='base')
+    dec = cdr.JointStateDecoder()
+    for i in range(4):
+        data = tpl.fill(i, 7 * i, [0.1 * i] * 3, [0.2 * i] * 3, [0.3] * 3)
+        assert dec.decode(data) == (i, 7 * i, 'base', names, (0.1 * i,) * 3, (0.2 * i,) * 3,
+                                    (0.3,) * 3)
+    # same size, other counts (2, 3, 4 values): read by its fields
+    other = cdr.JointStateTemplate(names, frame_id='base', fields=('position',))
+    w = cdr.Writer()
+    w.header('base', 1, 2)
+    w.string_seq(names)
+    w.double_seq([1.0] * 2)
+    w.double_seq([2.0] * 3)
+    w.double_seq([3.0] * 4)
+    data = w.bytes()
+    assert len(data) == len(tpl.fill(0, 0, [0.0] * 3, [0.0] * 3, [0.0] * 3))
+    assert dec.decode(data)[4:] == ((1.0,) * 2, (2.0,) * 3, (3.0,) * 4)
+    assert dec.decode(other.fill(3, 4, [5.0] * 3))[4:] == ((5.0,) * 3, (), ())
+    # other names of the same length: decoded, not taken from the last message
+    renamed = cdr.JointStateTemplate(['x', 'yy', 'zzz'], frame_id='base')
+    assert dec.decode(renamed.fill(0, 0, [1.0] * 3, [0.0] * 3, [0.0] * 3))[3] == [
+        'x', 'yy', 'zzz']
+    pose = cdr.pose_stamped('base')
+    for i in range(3):
+        assert cdr.pose_stamped_values(pose.fill((i, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0), i, 5)) == (
+            (i, 5), 'base', (float(i), 2.0, 3.0, 0.0, 0.0, 0.0, 1.0))
+    other_frame = cdr.pose_stamped('bose')  # same size, other frame
+    assert cdr.pose_stamped_values(other_frame.fill((1.0,) * 7, 0, 0))[1] == 'bose'
+    cmd = cdr.float64_multi_array(6)
+    for i in range(3):
+        assert cdr.float64_multi_array_values(cmd.fill([float(i)] * 6)) == (float(i),) * 6
+    labelled = cdr.float64_multi_array(2, [('x', 2, 2)])
+    assert cdr.float64_multi_array_values(labelled.fill([1.0, 2.0])) == (1.0, 2.0)

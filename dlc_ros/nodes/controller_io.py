@@ -26,6 +26,7 @@ from dlc_ros.recording.tap import Tap
 from dlc_ros.ros import cdr
 from dlc_ros.ros.qos import (incompatible_qos_callbacks, OUTPUT_QOS, SENSOR_QOS,
                              trajectory_sub_qos)
+from dlc_ros.ros.topics import bytes_publisher, subscription_counter
 
 FRAME = 'base'
 
@@ -78,6 +79,10 @@ class ControllerIO:
             self.state = tap.wrap(self.state, LEARNING_STATE.msg_type, node)
             self.state_stamped = tap.wrap(self.state_stamped, LEARNING_STATE_STAMPED.msg_type,
                                           node)
+        # the per-step gate and write, without rclpy's Python wrapper per call
+        self._write_cmd = bytes_publisher(self.cmd)
+        self._outputs = [(subscription_counter(pub), bytes_publisher(pub)) for pub in (
+            self.desired, self.error, self.state, self.state_stamped, *self.estimated)]
         self.markers = ControllerMarkers(node)
         self.diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS, OUTPUT_QOS)
         # raw: decoded here (dlc_ros.ros.cdr), no rclpy message built per state
@@ -146,7 +151,7 @@ class ControllerIO:
         """Publish a joint velocity command (len(joint_names),) in UR order."""
         values = tuple(np.asarray(cmd, dtype=float).tolist())
         data = self._cmd_cdr.fill(values)
-        self.cmd.publish(data)
+        self._write_cmd(data)
         self._cmd_bytes, self.last_command = data, values
         self.last_command_wall = time.monotonic()
 
@@ -154,7 +159,7 @@ class ControllerIO:
         """Publish the last command again (a state the simulator re-sent)."""
         if self._cmd_bytes is None:
             return
-        self.cmd.publish(self._cmd_bytes)
+        self._write_cmd(self._cmd_bytes)
         self.last_command_wall = time.monotonic()
 
     def wait_for_command_acked(self, timeout):
@@ -194,22 +199,21 @@ class ControllerIO:
         # subscription joining later gets the next step's either way, and a DDS write
         # nobody reads costs ~5-20 us (docs/realtime.md).
         sec, nanosec = stamp.sec, stamp.nanosec
-        if self.desired.get_subscription_count():
-            self.desired.publish(self._desired_cdr.fill(_floats(x_d), sec, nanosec))
-        if self.error.get_subscription_count():
-            self.error.publish(self._error_cdr.fill(_floats(res.tracking_error), sec,
-                                                    nanosec))
-        for pub, tpl, err in zip(self.estimated, self._est_cdr, res.estimated_errors):
-            if pub.get_subscription_count():
-                pub.publish(tpl.fill(_floats(err), sec, nanosec))
-        state, stamped = (self.state.get_subscription_count(),
-                          self.state_stamped.get_subscription_count())
-        if state or stamped:
+        desired, error, state, stamped, *estimated = self._outputs
+        if desired[0]():
+            desired[1](self._desired_cdr.fill(_floats(x_d), sec, nanosec))
+        if error[0]():
+            error[1](self._error_cdr.fill(_floats(res.tracking_error), sec, nanosec))
+        for (count, write), tpl, err in zip(estimated, self._est_cdr, res.estimated_errors):
+            if count():
+                write(tpl.fill(_floats(err), sec, nanosec))
+        to_state, to_stamped = state[0](), stamped[0]()
+        if to_state or to_stamped:
             values = res.learning_state().tolist()
-            if state:
-                self.state.publish(self._state_cdr.fill(values))
-            if stamped:
-                self.state_stamped.publish(self._stamped_cdr.fill(sec, nanosec, values))
+            if to_state:
+                state[1](self._state_cdr.fill(values))
+            if to_stamped:
+                stamped[1](self._stamped_cdr.fill(sec, nanosec, values))
         self.markers.on_step(stamp, None, x_d, res.jacobian, res.tracking_error)
 
     def close_tap(self):

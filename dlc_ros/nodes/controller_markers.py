@@ -22,6 +22,7 @@ from dlc_ros.contract import CONTROLLER_MARKERS
 from dlc_ros.ros import marker_cdr
 from dlc_ros.ros import markers as mk
 from dlc_ros.ros.qos import COMMAND_QOS
+from dlc_ros.ros.topics import subscription_counter
 
 TOPIC = CONTROLLER_MARKERS
 PATH_POINTS = 1000
@@ -39,6 +40,7 @@ class ControllerMarkers:
 
     def __init__(self, node):
         self.pub = node.create_publisher(MarkerArray, TOPIC, COMMAND_QOS)
+        self._subscribers = subscription_counter(self.pub)
         self._gate = mk.RateGate(mk.MARKER_RATE)
         self._path_gate = mk.RateGate(1.0 / PATH_PERIOD)
         self._path = None
@@ -65,7 +67,7 @@ class ControllerMarkers:
         ``x`` None: x = x_d + tracking_error, computed only when a marker is due.
         """
         t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-        if not self.pub.get_subscription_count():
+        if not self._subscribers():
             return  # nobody draws them (volatile: a viewer joining gets the next ones)
         sec_nsec = (stamp.sec, stamp.nanosec)
         if self._path is not None and self._path_gate.due(t_ns):

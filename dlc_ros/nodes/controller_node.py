@@ -148,7 +148,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
 
     def on_pose_values(self, stamp, x):
         """Store the measured tool0 position x (3,) m of stamp (Time) (see on_pose)."""
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             reason = f'non-finite pose {x.tolist()} dropped'
             self.get_logger().error(f'{reason}: zero velocity commanded',
                                     throttle_duration_sec=1.0)
@@ -192,7 +192,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
             q, qdot, reason = self._joints.select(names, position, velocity)
             if reason:
                 return self._fault(Status.REJECTED_JOINT_STATE, reason, 'rejected_joint_states')
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+            if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
                 return self._fault(Status.REJECTED_JOINT_STATE,
                                    'non-finite joint position or velocity',
                                    'rejected_joint_states')
@@ -312,7 +312,7 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
             self._primed = True
         res = self.core.step(q, qdot, x, x_d, xdot_d, dt, max(t_traj, 0.0))
         self.last_result = res
-        if not res.ok or not np.all(np.isfinite(res.qdot)):
+        if not res.ok or not np.isfinite(res.qdot).all():
             reason = res.reason if not res.ok else 'non-finite command from the core'
             self.get_logger().error(f'control step failed: {reason}',
                                     throttle_duration_sec=1.0)
@@ -324,7 +324,8 @@ class ControllerNode(SafetyActions, WeightsServices, Node):
         self.board.count('steps')
         self._last_good = res       # its figures go on /diagnostics at the diagnostics rate
         text = 'holding final position' if phase == HOLDING else phase
-        self.board.set(res.status, f'{text}: {res.reason}' if res.reason else text)
+        reason = res.reason  # computed when read (the compiled step's result)
+        self.board.set(res.status, f'{text}: {reason}' if reason else text)
 
     # --------------------------------------------------------------- helpers
     def _zero_out(self, status, reason=None):

@@ -136,19 +136,22 @@ class TappedPublisher:
     """An rclpy publisher of serialized messages whose every message is also spooled."""
 
     def __init__(self, publisher, tap, cid, header_first):
+        from dlc_ros.ros.topics import bytes_publisher, subscription_counter
         self._pub = publisher
         self._tap = tap
         self._cid = cid
         self._header_first = header_first
+        self._live = subscription_counter(publisher)
+        self._publish = bytes_publisher(publisher)
 
     def get_subscription_count(self):
         """Return the live subscriptions plus one: the tap reads every message."""
-        return self._pub.get_subscription_count() + 1
+        return self._live() + 1
 
     def publish(self, data):
         """Publish the serialized ``data`` to the live subscriptions if any, then spool it."""
-        if self._pub.get_subscription_count():
-            self._pub.publish(data)   # the live topic first: the command must not wait
+        if self._live():
+            self._publish(data)   # the live topic first: the command must not wait
         self._tap.put(self._cid, data, self._header_first)
 
     def __getattr__(self, name):

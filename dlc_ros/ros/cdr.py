@@ -284,15 +284,35 @@ class JointStateDecoder:
     Decode sensor_msgs/JointState messages; the names are decoded once while they repeat.
 
     :meth:`decode` returns (sec, nanosec, frame_id, names, position,
-    velocity, effort), the arrays as tuples of floats.
+    velocity, effort), the arrays as tuples of floats.  A message laid out
+    like the last one (same size, same bytes from the frame to the names'
+    end, same three counts: a driver's or the simulator's every message) is
+    read at the offsets found then, without walking its fields.
     """
 
     def __init__(self):
         self._names_raw = None
         self._names = []
+        self._layout = None  # (size, prefix end, prefix, frame, [(count at, count bytes,
+        #                      values at, Struct or None)] of the last message decoded
 
     def decode(self, data):
         """Decode one serialized JointState (raises CdrError)."""
+        layout = self._layout
+        if layout is not None and len(data) == layout[0] and data[1] == 1 \
+                and data[12:layout[1]] == layout[2]:
+            arrays = []
+            for at, count, values_at, values in layout[4]:
+                if data[at:at + 4] != count:
+                    break
+                arrays.append(values.unpack_from(data, values_at) if values else ())
+            else:
+                sec, nanosec = _STAMP.unpack_from(data, 4)
+                return (sec, nanosec, layout[3], self._names, *arrays)
+        return self._decode(data)
+
+    def _decode(self, data):
+        self._layout = None  # until this message is read to its end
         r = Reader(data)
         (sec, nanosec), frame = header(r)
         r._align(4)
@@ -301,19 +321,60 @@ class JointStateDecoder:
             r.pos += len(raw)  # the same names as the last message (padding included)
         else:
             self._names_raw, self._names = r.strings_block()
-        return (sec, nanosec, frame, self._names, r.double_seq(), r.double_seq(),
-                r.double_seq())
+        prefix_end = r.pos
+        arrays, seqs = [], []
+        for _ in range(3):
+            r._align(4)
+            at = r.pos
+            n = r.count()
+            r._align(8 if n else 1)
+            values_at = r.pos
+            arrays.append(r.doubles(n))
+            seqs.append((at, bytes(data[at:at + 4]), values_at,
+                         struct.Struct(f'<{n}d') if n else None))
+        if r.pos == len(data) and len(data) >= 12:
+            self._layout = (len(data), prefix_end, bytes(data[12:prefix_end]), frame, seqs)
+        return (sec, nanosec, frame, self._names, *arrays)
+
+
+_POSE = struct.Struct('<7d')
+_pose_layout = {}  # message size -> (frame bytes from offset 12, frame, values offset)
 
 
 def pose_stamped_values(data):
     """Decode a PoseStamped: ((sec, nanosec), frame_id, (px, py, pz, qx, qy, qz, qw))."""
+    layout = _pose_layout.get(len(data))
+    if layout is not None and data[1] == 1 and data[12:12 + len(layout[0])] == layout[0]:
+        return _STAMP.unpack_from(data, 4), layout[1], _POSE.unpack_from(data, layout[2])
     r = Reader(data)
     stamp, frame = header(r)
-    return stamp, frame, r.doubles(7)
+    r._align(8)
+    at = r.pos
+    values = r.doubles(7)
+    if r.pos == len(data) and len(_pose_layout) < 8:  # one layout per frame seen (a few)
+        _pose_layout[len(data)] = (bytes(data[12:at]), frame, at)
+    return stamp, frame, values
+
+
+_NO_DIMS = bytes(4)
+_plain_arrays = {}  # message size -> (count bytes, Struct) of a layout-free array
 
 
 def float64_multi_array_values(data):
     """Decode a Float64MultiArray's data (the layout is read past): a tuple of floats."""
+    plain = _plain_arrays.get(len(data))
+    if plain is not None and data[4:8] == _NO_DIMS and data[12:16] == plain[0] \
+            and data[:2] == ENCAPSULATION[:2]:
+        return plain[1].unpack_from(data, plain[2])
+    values = _float64_multi_array_values(data)
+    # no dimensions, data_offset, count, the values (a command): remember where they are
+    if data[4:8] == _NO_DIMS and values and len(data) == 20 + 8 * len(values) \
+            and len(_plain_arrays) < 8:
+        _plain_arrays[len(data)] = (bytes(data[12:16]), struct.Struct(f'<{len(values)}d'), 20)
+    return values
+
+
+def _float64_multi_array_values(data):
     r = Reader(data)
     for _ in range(r.count()):
         r.raw_string()
