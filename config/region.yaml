@@ -22,6 +22,7 @@ dlc_controller:
     weight_rate_limit: 1.0
     learning_error_limit: 0.0     # m; 0 = the paper's laws (docs/sensing.md: grasping a tool)
     learning_gain_limit: 0.0       # eqB4 off: the paper's alpha (experiment_*.yaml: 0.16)
+    learning_step_exponent: 0.0    # eqB6 off: every step learns for its dt (experiment_tracking.yaml: 2)
     jacobian_sigma_floor: 0.0      # eqP1 off: the paper's laws (experiment_*.yaml: 0.15)
     alpha_module_input: 1.0
     alpha_module_output: 1.0

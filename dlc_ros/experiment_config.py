@@ -19,7 +19,7 @@ GAIN_NAMES = ('eta', 'eta_mode', 'alpha_module_input', 'alpha_module_output',
               'kp_initial', 'kp_final', 'kp_ramp_duration', 'ks', 'ksl',
               'robust_boundary_layer', 'robust_layer_steps',
               'max_joint_velocity', 'weight_step', 'weight_rate_limit', 'learning_gain_limit',
-              'learning_error_limit')
+              'learning_error_limit', 'learning_step_exponent')
 
 
 def params_files(variant):

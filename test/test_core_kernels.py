@@ -63,6 +63,10 @@ DEEP_CASES = {
     'tracking_boundary_layer': ('tracking', dict(robust_boundary_layer=0.003, ks=0.03)),
     'tracking_layer_steps': ('tracking', dict(robust_boundary_layer=0.0001, ks=0.03,
                                               robust_layer_steps=40.0)),
+    # eqB6 on every step: DT = 4 control periods (update_laws.step_length_factor)
+    'tracking_step_exponent': ('tracking', dict(learning_step_exponent=2.3,
+                                                control_period=0.0005,
+                                                alpha_tracking_output=50.0)),
     'tracking_modules_off_per_second': ('tracking', dict(estimated_error_learning=False,
                                                          eta_mode='per_second', eta=2.0)),
 }

@@ -118,7 +118,8 @@ def config_vector(c):
         k.C_MODULES: c.estimated_error_learning, k.C_FLOOR: c.jacobian_sigma_floor,
         k.C_PHI: c.robust_boundary_layer, k.C_PHISTEPS: c.robust_layer_steps,
         k.C_KPI: c.kp_initial, k.C_KPF: c.kp_final, k.C_KPDUR: c.kp_ramp_duration,
-        k.C_KPSTART: c.kp_ramp_start_time, k.C_KPFINAL: c.kp_before_ramp == 'final'}
+        k.C_KPSTART: c.kp_ramp_start_time, k.C_KPFINAL: c.kp_before_ramp == 'final',
+        k.C_TS: c.control_period, k.C_LSEXP: c.learning_step_exponent}
     for i, value in values.items():
         v[i] = float(value)
     return v

@@ -83,6 +83,12 @@ PARAMETER_SPECS = (
        'the layer\'s regressor energy, so the learning loop\'s gain per control step '
        'g alpha r stays below kappa whatever the step length, speed or alpha; 0: off '
        '(the paper\'s alpha), dimensionless', 0.0, 100.0),
+    _p('learning_step_exponent', 'double', 0.0,
+       'p of eqB6 (update_laws.step_length_factor): a step longer than control_period T_s '
+       'learns for its learning time times (T_s / dt)^p, so the learning loop\'s gain per '
+       'second falls with the step length as the boundary layer\'s gain (eqS2) does; a '
+       'shorter step is not scaled up; 0: off (every step learns for its dt), '
+       'dimensionless', 0.0, 4.0),
     _p('learning_error_limit', 'double', 0.0,
        'm: the errors that drive the update laws (eq9-eq261: E and each module\'s E_hat) are '
        'scaled down to this norm when larger (update_laws.limit_error), so a large but steady '

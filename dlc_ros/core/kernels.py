@@ -73,8 +73,10 @@ DONE, FALLBACK = 0.0, 1.0
  C_PHISTEPS) = range(34)
 # ... then the k_p schedule (pipeline.StepPipeline.kp_at), read by the fused entries ...
 C_KPI, C_KPF, C_KPDUR, C_KPSTART, C_KPFINAL = range(34, 39)
+# ... then eqB6's control_period T_s and exponent p (update_laws.step_length_factor) ...
+C_TS, C_LSEXP = range(39, 41)
 #: ... and its length.
-CONFIG_SIZE = 39
+CONFIG_SIZE = 41
 
 # ... and of the info vector a step returns (deep_step: then the n + L new weight
 # norms, then n + L flags, 1 where that array changed).
@@ -865,6 +867,8 @@ def deep_step(inp, dt, t, kp, learning, st, qcmd, J, dx, e_hat, x_hat_new, pots,
     info[I_LEARNED] = 0.0
     if learning:
         gain = dt_learn * cfg[C_ETA] / cfg[C_PERIOD]
+        if cfg[C_LSEXP] > 0.0 and dt_learn > cfg[C_TS]:                 # eqB6
+            gain *= (cfg[C_TS] / dt_learn) ** cfg[C_LSEXP]
         lim = cfg[C_ELIM]
         if lim > 0.0:                                             # learning_error_limit
             for ll in range(L):

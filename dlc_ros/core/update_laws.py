@@ -27,7 +27,9 @@ Two discrete steps integrate these laws over one control step (selected by
 ``weight_step``, see :data:`WEIGHT_STEPS`): :func:`euler_step` (explicit
 Euler, the paper's reading) and :func:`bounded_step` (exact leakage,
 normalised rate, optionally a bounded learning-loop gain per step,
-eqB4; its docstring has the derivation).
+eqB4; its docstring has the derivation).  :func:`step_length_factor`
+(eqB6, ``learning_step_exponent``) scales the learning time of a step
+longer than the control period, for either step.
 """
 
 import math
@@ -58,6 +60,53 @@ def limit_error(e, limit):
     if not np.any(norms > limit):
         return e
     return e * np.minimum(1.0, limit / np.maximum(norms, limit))
+
+
+def step_length_factor(dt, period, exponent):
+    r"""
+    Return the eqB6 factor min(1, (period / dt)^exponent) on a step's learning time.
+
+    ``learning_step_exponent`` p (0: 1, every step learns for its dt).  Why:
+    the learning loop.  With y = J_hat qdot, one step of the tracking laws
+    moves e^T y by g alpha r |e|^2 (eqB5), so, per second, the feedforward
+    error y integrates the tracking error with a gain A = alpha r g / dt
+    (1/s^2; g / dt = eta / T_s is the same for every step length), while the
+    control law eq16a turns that error into a rate of e.  Inside the
+    boundary layer (eqS1, eqS2: phi = c k_s dt) the robust term is a
+    proportional gain K = k_s pi / (2 phi) = pi / (2 c dt) and near the
+    layer the error obeys, to first order,
+
+    .. math::
+
+        \ddot e + K \dot e + A e = \dot d                                \quad (eqB7)
+
+    (d the true J qdot's variation along the path): K is the loop's
+    proportional action and A its integral action.  With the error seen
+    tau late, the integral action's phase lag at the crossover K grows with
+    A / K^2, and the loop rings or diverges once A / K^2 is of order 1
+    (sampled: A dt^2 and K dt are its per-step gains).  eqS2 keeps K dt
+    fixed for any step length; keeping A / K^2 fixed as well needs
+    A proportional to 1 / dt^2, i.e. p = 2 in
+
+    .. math::
+
+        g \to g\,\min\big(1, (T_s / dt)^p\big)                        \quad (eqB6)
+
+    With p = 0 a 60 Hz pose step (dt = 8.3 T_s) runs the learning loop at
+    the same A as a 500 Hz one against a K 8.3x smaller and about 15x more
+    delay in seconds: an alpha that learns fast with exact sensing rings
+    under the camera (docs/gains.md, top section).  The factor
+    only scales the learning time of the step (every alpha, both terms of
+    eqB1 and eqB2's bound with it), so the direction of every law, its
+    Lyapunov argument (a positive scalar on the whole rate, as eqB2) and
+    the bounds of bounded_step hold unchanged; a step shorter than T_s is
+    not scaled up.  The delay the camera adds on top of its step is not
+    seen by the core, so p stays a parameter, chosen on the condition grid
+    (docs/gains.md, top section: p = 2 in config/experiment_tracking.yaml).
+    """
+    if exponent > 0.0 and dt > period:
+        return (period / dt) ** exponent
+    return 1.0
 
 
 def sigma_floor_push(J, floor):

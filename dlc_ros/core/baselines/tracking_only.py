@@ -42,7 +42,7 @@ from dlc_ros.core.control_law import control_command_rows, error_terms, layer_wi
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
 from dlc_ros.core.update_laws import (bounded_array_step, input_layer_rate, limit_error,
-                                      output_layer_rate, sigma_floor_push)
+                                      output_layer_rate, sigma_floor_push, step_length_factor)
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 
@@ -114,6 +114,7 @@ class TrackingOnlyDeepController(StepPipeline):
         c = self.config
         E = limit_error(s.E, c.learning_error_limit)      # learning_error_limit (0: E)
         gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
+        gain *= step_length_factor(s.dt_learn, c.control_period, c.learning_step_exponent)  # eqB6
         new = self._step_weights(s.cache, s.qdot, E, gain)
         floor = c.jacobian_sigma_floor
         if floor > 0.0 and s.sv[-1] < floor:                            # eqP1
