@@ -150,8 +150,8 @@ def forward(st, base, n, q, tanh_act, Z, U, DZ, cols):
     The n weight arrays W1..Wn of the set at st[base:] (:func:`_w`); Z, U,
     DZ (n, m, h_max): z_l, u_l, sigma'(u_l) of layer l = 1..n-1 in
     [l, k, :h_l], Z[0, k, :m] = q (z_0k = q); cols (m, p) the rows j_k^T
-    (eq0: J_hat = cols^T).  sigmoid through tanh as
-    activations.sigmoid, sigma' from the output.
+    (eq0: J_hat = cols^T).  sigmoid as 1 / (1 + exp(-u))
+    (activations.sigmoid writes it through tanh), sigma' from the output.
     """
     m = q.shape[0]
     for k in range(m):
@@ -168,7 +168,10 @@ def forward(st, base, n, q, tanh_act, Z, U, DZ, cols):
                     z = math.tanh(acc)
                     DZ[ll, k, i] = 1.0 - z * z
                 else:
-                    z = math.tanh(acc * 0.5) * 0.5 + 0.5
+                    # the logistic function itself: one exp is cheaper than one tanh (216
+                    # per step), equal to activations.sigmoid's tanh form to about 1 ulp
+                    # (exp(-u) = inf gives 0, as the tanh form)
+                    z = 1.0 / (1.0 + math.exp(-acc))
                     DZ[ll, k, i] = (1.0 - z) * z
                 Z[ll, k, i] = z
     Wn = _w(st, base, n - 1)
