@@ -43,6 +43,7 @@ import dataclasses
 import multiprocessing
 import os
 import pstats
+import struct
 import subprocess
 import sys
 import tempfile
@@ -60,6 +61,9 @@ from dlc_ros.ros.domain import ros_domain
 from dlc_ros.ros import scheduling
 from dlc_ros.ros.executors import DEFAULT_EXECUTOR, make_executor
 from dlc_ros.trajectory import shapes
+
+
+_STAMP = struct.Struct('<iI')
 
 
 def available():
@@ -128,21 +132,28 @@ class _Probe:
         self.states, self.commands = [], []
         self.sim_times = []  # (arrival, sim_time s) of the simulator's /diagnostics
         self.tracking = False
-        if states:
+        if states:  # raw: the probe's CPU shares the two cores with the loop it measures
             sensor = topics.profile('sensor')
-            topics.subscription(self.node, contract.JOINT_STATES, self._on_state, sensor)
-            topics.subscription(self.node, contract.COMMANDS, self._on_command, sensor)
+            topics.subscription(self.node, contract.JOINT_STATES, self._on_state, sensor,
+                                raw=True)
+            topics.subscription(self.node, contract.COMMANDS, self._on_command, sensor,
+                                raw=True)
         self.node.create_subscription(DiagnosticArray, str(contract.DIAGNOSTICS),
                                       self._on_diagnostics, 50)
 
-    def _on_state(self, msg):
-        st = msg.header.stamp
-        self.states.append((time.perf_counter(), st.sec + st.nanosec * 1e-9))
+    def _on_state(self, data):
+        sec, nanosec = _STAMP.unpack_from(data, 4)  # the header's stamp (CDR, little endian)
+        self.states.append((time.perf_counter(), sec + nanosec * 1e-9))
 
-    def _on_command(self, msg):
+    def _on_command(self, data):
         self.commands.append(time.perf_counter())
-        if not self.tracking and any(msg.data):
-            self.tracking = True  # the trajectory arrived: the steady state starts
+        if not self.tracking:
+            from dlc_ros.ros.cdr import CdrError, float64_multi_array_values
+            try:
+                moving = any(float64_multi_array_values(data))
+            except CdrError:
+                moving = False
+            self.tracking = moving  # the trajectory arrived: the steady state starts
 
     def _on_diagnostics(self, msg):
         from dlc_ros.ros.diagnostics import find_value
