@@ -264,14 +264,20 @@ class SimNode(Node):
                 and self._sub_cmd.get_publisher_count() >= 1)
 
     def _on_realtime_tick(self):
+        period = self._period_ns * 1e-9
+        # The grid's period boundaries lie half a period before the ticks: a tick a little
+        # earlier than the first one (it came late) is still its own period.  With the
+        # boundaries on the ticks, every tick a few us less late than the first one stepped
+        # nothing and the next one two periods with one state: 440-450 states/s at 500 Hz
+        # (docs/realtime.md).
         if self._rt_origin is None:
-            self._rt_origin = (time.monotonic() - self._period_ns * 1e-9, self.sim.step_count)
+            self._rt_origin = (time.monotonic() - 1.5 * period, self.sim.step_count)
         wall0, step0 = self._rt_origin
-        due = int((time.monotonic() - wall0) / (self._period_ns * 1e-9)) + step0
+        due = int((time.monotonic() - wall0) / period) + step0
         n = due - self.sim.step_count
         if n > MAX_CATCH_UP:
             self._counts['overruns'] += 1
-            self._rt_origin = (time.monotonic(), self.sim.step_count + 1)
+            self._rt_origin = (time.monotonic() - 0.5 * period, self.sim.step_count + 1)
             n = 1
         for _ in range(n):
             self._advance(publish=False)

@@ -92,3 +92,27 @@ def test_clamped_commands_are_reported(ros):
     driver.send(GOOD)
     driver.state_at(4)
     assert node._counts['clamped_commands'] == 2
+
+
+def test_realtime_ticks_step_one_period_each_however_late_the_first_came(monkeypatch):
+    """A tick less late than the first one still steps its own period (no 0-then-2 pairs)."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    import sim_bridge.sim_node as sim_node
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    try:
+        node = sim_node.SimNode(context=ctx, parameter_overrides=[
+            Parameter('mode', value='realtime'), Parameter('publish_rate', value=500.0)])
+        published = []
+        monkeypatch.setattr(node, '_publish_state', lambda: published.append(node.sim.step_count))
+        start = node.sim.step_count
+        # the first tick 0.4 ms late, the next ones 0.05-0.3 ms late, one 1.2 ms late
+        late = [0.0004, 0.00005, 0.0003, 0.0001, 0.0012, 0.0002, 0.0001]
+        for k, d in enumerate(late):
+            monkeypatch.setattr(sim_node.time, 'monotonic', lambda k=k, d=d: 100.0 + k * 0.002 + d)
+            node._on_realtime_tick()
+        assert published == [start + k + 1 for k in range(len(late))]
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
