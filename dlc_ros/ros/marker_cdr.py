@@ -32,6 +32,32 @@ _COLOUR_LIFETIME = struct.Struct('<4fiI?')  # ColorRGBA, Duration, frame_locked
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
 
+def _tail():
+    """
+    Return the fields after ``points``, all at their defaults, serialized.
+
+    They start 4-aligned in every marker (after the points' doubles or an
+    empty sequence's count) and hold nothing wider than 4 bytes, so their
+    bytes are the same in every marker: written once.
+    """
+    w = Writer()
+    w.u32(0)                    # colors
+    w.string('')                # texture_resource
+    w.header('', 0, 0)          # texture: CompressedImage header, format, data
+    w.string('')
+    w.u32(0)
+    w.u32(0)                    # uv_coordinates
+    w.string('')                # text
+    w.string('')                # mesh_resource
+    w.string('')                # mesh_file: filename, data
+    w.u32(0)
+    w.buf += b'\x00'            # mesh_use_embedded_materials
+    return bytes(w.buf[4:])
+
+
+_TAIL = _tail()
+
+
 class MarkerArrayWriter:
     """Append markers to one serialized MarkerArray; :meth:`bytes` returns it."""
 
@@ -63,17 +89,7 @@ class MarkerArrayWriter:
         if len(pts):
             w._align(8)
             w.buf += np.ascontiguousarray(pts).tobytes()
-        w.u32(0)                    # colors
-        w.string('')                # texture_resource
-        w.header('', 0, 0)          # texture: CompressedImage header, format, data
-        w.string('')
-        w.u32(0)
-        w.u32(0)                    # uv_coordinates
-        w.string('')                # text
-        w.string('')                # mesh_resource
-        w.string('')                # mesh_file: filename, data
-        w.u32(0)
-        w.buf += b'\x00'            # mesh_use_embedded_materials
+        w.buf += _TAIL              # colors ... mesh_use_embedded_materials: defaults
         self.count += 1
 
     def ellipsoid(self, ns, stamp, centre, jacobian, scale=mk.ELLIPSOID_SCALE):
