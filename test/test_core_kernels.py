@@ -334,3 +334,23 @@ def test_subclasses_and_other_controllers_run_numpy():
     from dlc_ros.core.baselines.frozen_network import FrozenNetworkController
     ctrl = FrozenNetworkController(ControllerConfig(core_kernel='auto'))
     assert ctrl.core_kernel == 'numpy' and 'no compiled step' in ctrl.core_kernel_note
+
+
+@needs_numba
+def test_weights_set_from_the_kernels_own_arrays_in_another_order():
+    ref, fast = _pair(lambda kernel: DeepJacobianController(
+        ControllerConfig.tracking(core_kernel=kernel)))
+    for ctrl in (ref, fast):
+        ctrl.reset(np.zeros(3))
+        ctrl.step(Q0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), DT, 0.0)
+    # W2 and W3 have the same shape: hand them back swapped, as the kernel's own views
+    for ctrl in (ref, fast):
+        p = ctrl.parameters()
+        ctrl.set_parameters([p[0], p[2], p[1]] + p[3:])
+    expected = [np.array(a) for a in ref.parameters()]
+    args = (Q0, np.full(3, 0.01), np.zeros(3), np.zeros(3), np.zeros(3), DT, 0.01)
+    _same_result(ref.step(*args), fast.step(*args), 'swapped layers')
+    assert fast._fast.fallbacks == 0
+    for a, b in zip(ref.parameters(), fast.parameters()):
+        np.testing.assert_allclose(b, a, rtol=RTOL, atol=ATOL)
+    assert not all(np.array_equal(a, b) for a, b in zip(expected, ref.parameters()))

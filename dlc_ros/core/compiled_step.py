@@ -545,9 +545,10 @@ class DeepKernel(Kernel):
         if any(np.shape(a) != v.shape for a, v in zip(params, views)):
             return False
         norms = ctrl._norms(params)       # the reference's figures (cached per array)
-        for v, a in zip(views, params):
-            if v is not a:
-                v[...] = a
+        # copies first: some of the arrays may be views of this state (e.g. of the other set)
+        sources = [np.array(a, dtype=np.float64) for a in params]
+        for v, a in zip(views, sources):
+            v[...] = a
         self._norms[:] = norms
         ctrl.set_parameters(list(views))
         # the numpy step's norm cache reads this kernel's norms, kept current in place
