@@ -43,6 +43,7 @@ import dataclasses
 import multiprocessing
 import os
 import pstats
+import shutil
 import struct
 import subprocess
 import sys
@@ -64,6 +65,8 @@ from dlc_ros.trajectory import shapes
 
 
 _STAMP = struct.Struct('<iI')
+#: s a recorder merging tap spools gets to stop
+MERGE_TIMEOUT = 600.0
 
 
 def available():
@@ -267,7 +270,9 @@ def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
                 p.send_signal(2)     # SIGINT: a clean exit, so cProfile writes its file
             for p in procs:
                 try:
-                    p.wait(timeout=30.0)    # the recorder merges the taps at its stop
+                    # the recorder copies the taps' spools into its MCAP at its stop: a
+                    # 60 s window at a real-time factor of 3 spools about a million messages
+                    p.wait(timeout=MERGE_TIMEOUT if tap and p is procs[0] else 30.0)
                 except subprocess.TimeoutExpired:
                     p.kill()
             rclpy.try_shutdown(context=ctx)
@@ -285,6 +290,9 @@ def _session_in_class(mode, record, seconds, warmup, weights, rate, settings,
     wakes = {name: (wake1[name] - wake0[name]) / steps for name in wake0
              if steps and name in wake1}
     recorded = _recorded(os.path.join(tmp, 'run.mcap'), span, rate) if record else None
+    # the recording and the spools (~100 MB a minute with taps); a failed session keeps
+    # its folder for the logs
+    shutil.rmtree(tmp, ignore_errors=True)
     return states, commands, cpu, recorded, rtf, wakes
 
 
