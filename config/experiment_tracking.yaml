@@ -2,12 +2,16 @@
 # config/tracking.yaml (the paper's Section 4 settings), passed as a second --params-file:
 #   controller --ros-args --params-file config/tracking.yaml --params-file config/experiment_tracking.yaml
 # What differs from the paper, and why (docs/gains.md has the evidence and the commands):
-# - alpha_* = 4, beta_* = 0.1 (chosen 17 Dec and again in the 2nd session, by the
-#   admissibility rule of docs/gains.md: no diverged or lost run in the quick condition grid,
-#   every condition x lemniscate/circle x 3 seeds, then the smallest worst cell). alpha 4096 / beta 0.001 is more accurate with exact
-#   sensing (ROS experiment tracking 0.09 mm vs 1.6 mm) but lost the fast circle under the
-#   camera condition (2 of 3 seeds) and after a 0.15 m tool grasp (3 of 3): it is shipped as
-#   config/experiment_high_gain.yaml for exact sensing and a fixed tool (experiment --config).
+# - alpha_* = 2048, beta_* = 0.001 with learning_step_exponent p = 2 (17 Dec, 4th session,
+#   docs/gains.md top section). eqB6 (update_laws.step_length_factor) scales the learning
+#   time of a step longer than control_period T_s by (T_s / dt)^2, as the boundary layer's
+#   gain falls with the step (eqS2): a 60 Hz camera pose step learns like alpha 30, a 500 Hz
+#   step like alpha 2048. Without it one alpha had to serve both: alpha 4 (the default until
+#   now, beta 0.1) learned slowly with exact sensing (circle 0.17 mm, A3 0.036 mm), and
+#   alpha >= 64 rang under the camera (quick circle 5-8 mm at 64, seed 0). weight_rate_limit
+#   stays 1 (eqB2): at 3 or 10 the tool grasp lost the path at alpha 2048 (quick circle, A5
+#   3 of 3 seeds, deep 1 of 3; quick lemniscate at 10, 3 of 3). alpha 4096 / beta 0.001
+#   without eqB6, with kappa 0.16, is still config/experiment_high_gain.yaml.
 # - learning_gain_limit kappa = 0 (the paper's alpha; eqB4 off), chosen 17 Dec (2nd session)
 #   on the quick condition grid at alpha 4 (docs/gains.md 0b): kappa = 0.16 cost the fast
 #   circle (ideal 7.95 vs 5.2 mm, camera+tool 22.6 vs 12.0 mm) and lost nothing without it;
@@ -15,6 +19,8 @@
 #   the worst one (camera / camera+tool circle). kappa is the safety net of the high-gain
 #   profile (config/experiment_high_gain.yaml: alpha >= 64 diverges under camera without it).
 #   Region control keeps kappa 0.16 (config/experiment_region.yaml; docs/gains.md 0b).
+#   Still 0 at alpha 2048 with eqB6: kappa 2 was less accurate with exact sensing (circle
+#   0.037 mm at nu 10, against 0.024 mm at nu 3 without it; seed 0, docs/gains.md top section).
 # - ks = 0.03 m/s with the boundary layer robust_layer_steps c = 8 (17 Dec, 3rd session,
 #   docs/gains.md 0f): eq16a's robust term k_s sgn(dx) is a relay; k_s sat(dx; phi) (eqS1,
 #   control_law.py) with phi = max(robust_boundary_layer, c k_s dt) (eqS2: 0.48 mm at 500 Hz,
@@ -40,14 +46,15 @@
 dlc_controller:
   ros__parameters:
     learning_error_limit: 0.01
-    alpha_module_input: 4.0
-    alpha_module_output: 4.0
-    alpha_tracking_input: 4.0
-    alpha_tracking_output: 4.0
-    beta_module_input: 0.1
-    beta_module_output: 0.1
-    beta_tracking_input: 0.1
-    beta_tracking_output: 0.1
+    alpha_module_input: 2048.0
+    alpha_module_output: 2048.0
+    alpha_tracking_input: 2048.0
+    alpha_tracking_output: 2048.0
+    beta_module_input: 0.001
+    beta_module_output: 0.001
+    beta_tracking_input: 0.001
+    beta_tracking_output: 0.001
+    learning_step_exponent: 2.0
     jacobian_sigma_floor: 0.15
     ks: 0.03
     robust_layer_steps: 8.0

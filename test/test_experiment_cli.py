@@ -85,12 +85,14 @@ def test_experiment_configs_differ_from_the_paper_only_in_the_learning_settings(
     # docs/gains.md: alpha, beta, the sigma floor; region also the eqB4 loop-gain limit
     # (tracking keeps the paper's 0), eqR1's limit and a larger robust term k_s (0c); tracking
     # a larger k_s with the boundary layer of eqS1/eqS2 (0f; its sgn chattered at 0.03, 0d)
-    # and a limit on the error its update laws see (docs/sensing.md: a tool grasped)
-    gains = {'region': (4.0, 0.1), 'tracking': (4.0, 0.1)}
+    # and a limit on the error its update laws see (docs/sensing.md: a tool grasped); tracking
+    # alpha 2048 with eqB6's step-length exponent (docs/gains.md top section)
+    gains = {'region': (4.0, 0.1), 'tracking': (2048.0, 0.001)}
     extra = {'region': {'learning_gain_limit': 0.16, 'region_error_limit': 0.03,
                         'jacobian_sigma_floor': 0.15, 'ks': 0.01},
              'tracking': {'learning_error_limit': 0.01, 'jacobian_sigma_floor': 0.15,
-                          'ks': 0.03, 'robust_layer_steps': 8.0}}
+                          'ks': 0.03, 'robust_layer_steps': 8.0,
+                          'learning_step_exponent': 2.0}}
     for variant in ('region', 'tracking'):
         paper = read_params(config_file(f'{variant}.yaml'))
         overrides = read_params(config_file(f'experiment_{variant}.yaml'))
@@ -107,6 +109,7 @@ def test_experiment_configs_differ_from_the_paper_only_in_the_learning_settings(
         assert variant == 'region' or ours['learning_gain_limit'] == 0.0
         assert paper['learning_gain_limit'] == 0.0 and paper['region_error_limit'] == 0.0
         assert paper['jacobian_sigma_floor'] == 0.0
+        assert paper['learning_step_exponent'] == 0.0 and paper['weight_rate_limit'] == 1.0
 
 
 def test_summary_table_formats_rows():
