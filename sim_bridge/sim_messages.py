@@ -52,7 +52,7 @@ class StateMessages:
     def fill_pose(self, t_ns, position, quat_xyzw):
         """Return the PoseStamped at t (ns): position (3,) m, quaternion (x, y, z, w)."""
         sec, nsec = split_ns(t_ns)
-        return self.pose.fill((*position, *quat_xyzw), sec, nsec)
+        return self.pose.fill((*_floats(position), *_floats(quat_xyzw)), sec, nsec)
 
     def fill_clock(self, t_ns):
         """Return the rosgraph_msgs/Clock at t (ns)."""
@@ -62,6 +62,11 @@ class StateMessages:
     def fill_jacobian(self, jac):
         """Return the Float64MultiArray of the p x n Jacobian ``jac`` (row-major)."""
         return self.jacobian.fill(jac.ravel().tolist())
+
+
+def _floats(values):
+    """Return values as Python floats (an array's tolist: struct packs them faster)."""
+    return values.tolist() if hasattr(values, 'tolist') else values
 
 
 def parse_command(data, size):

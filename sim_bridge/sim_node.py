@@ -211,7 +211,7 @@ class SimNode(Node):
                                       throttle_duration_sec=1.0)
         else:
             applied = self.sim.set_velocity_command(cmd)
-            if not np.array_equal(applied, cmd):
+            if applied.tolist() != cmd:  # cmd: the parsed list (finite values)
                 self._note_clamp(cmd)
             self._counts['commands'] += 1
             self._got_command = True
@@ -294,7 +294,7 @@ class SimNode(Node):
                 self._counts['command_timeouts'] += 1
                 self._timed_out = True
         self.sim.step()
-        if not np.all(np.isfinite(self.sim.q)):
+        if not np.isfinite(self.sim.data.qpos).all():
             self.get_logger().error('physics diverged (non-finite state); resetting')
             self.sim.reset()
         if publish:
