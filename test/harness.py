@@ -47,11 +47,12 @@ class RosHarness:
         kind = executor or os.environ.get('DLC_TEST_EXECUTOR', 'single')
         self.executor = make_executor(kind, context=self.context)
         self._nodes = []
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self):
-        while self.context.ok():
+        while self.context.ok() and not self._stop.is_set():
             try:
                 self.executor.spin_once(timeout_sec=0.05)
             except Exception:  # noqa: BLE001 - shutdown races end the loop
@@ -70,7 +71,11 @@ class RosHarness:
         return self.add(rclpy.create_node(name, context=self.context))
 
     def close(self):
-        """Destroy the nodes, stop the executor and shut the context down."""
+        """Stop the executor, destroy the nodes and shut the context down."""
+        # the spin thread first: a callback running while its node is destroyed used
+        # the destroyed publisher (RCLError 'publisher pointer is invalid' at teardown)
+        self._stop.set()
+        self._thread.join(timeout=5.0)
         for node in reversed(self._nodes):
             try:
                 self.executor.remove_node(node)

@@ -103,20 +103,31 @@ def test_high_gains_hold_under_camera_sensing_only_with_the_gain_limit():
     difference grows about tenfold every 25 pose steps (17 Dec); one
     kernel build's summation order once kept seed 0 at 5.5 mm for the lap.
     Hence three seeds, and most (not all) of them must be lost.
+
+    Both runs set ``learning_step_exponent`` 0: the experiment's tracking file
+    (under the high-gain file) now sets eqB6's p = 2, which holds the free loop
+    by itself (camera steps learn (T_s/dt)^2 less; CI 17 Dec 14:20: 1.76-1.89 mm,
+    none lost, with the gain limit off), so a third run checks that too.
     """
     # at the paper's k_s: the experiment's larger robust term (docs/gains.md 0c) is not
     # what this test is about
-    high = dict(read_params(config_file('experiment_high_gain.yaml')), ks=0.001)
+    high = dict(read_params(config_file('experiment_high_gain.yaml')), ks=0.001,
+                learning_step_exponent=0.0)
     lost = []
     for seed in (0, 1, 2):
-        limited = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
-                                   seed=seed, log=lambda *_: None, deep_overrides=high)
-        free = tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
-                                seed=seed, log=lambda *_: None,
-                                deep_overrides={**high, 'learning_gain_limit': 0.0})
+        def run(**overrides):
+            return tracking.run_one('deep_tracking', 'lemniscate', laps=1, condition='camera',
+                                    seed=seed, log=lambda *_: None,
+                                    deep_overrides={**high, **overrides})
+        limited = run()
+        free = run(learning_gain_limit=0.0)
+        step_scaled = run(learning_gain_limit=0.0, learning_step_exponent=2.0)
         print(f'seed {seed}: camera lemniscate lap 1: limited {limited["lap_rms_mm"]} mm, '
-              f'free {free["lap_rms_mm"]} mm diverged {free["diverged"]}')
+              f'free {free["lap_rms_mm"]} mm diverged {free["diverged"]}, free with eqB6 '
+              f'p = 2 {step_scaled["lap_rms_mm"]} mm')
         assert not limited['diverged'] and not limited['error_steps']
         assert limited['lap_rms_mm'][0] < 5.0
+        assert not step_scaled['diverged'] and not step_scaled['error_steps']
+        assert step_scaled['lap_rms_mm'][0] < 5.0
         lost.append(free['diverged'] or free['lap_rms_mm'][0] > 50.0)
     assert sum(lost) >= 2, lost
