@@ -231,12 +231,6 @@ _LEARNED = 2                                                      # kernels.LEAR
 _RING = 4          # results (and output vectors) a kernel reuses in turn; a power of 2
 
 
-def _refs_of(ring, i):
-    """Return the references to ring[i], its output vector and its qdot (with this frame's)."""
-    res = ring[i]
-    return _rc(res) + _rc(res._out) + _rc(res.qdot)
-
-
 class Kernel:
     """
     Common part of the compiled steps: the state vector, the results, warm-up timing.
@@ -278,7 +272,8 @@ class Kernel:
         self.converted = 0
         self._ring = [self._new_result() for _ in range(_RING)]
         self._next = 0
-        self._free = _refs_of(self._ring, 0)
+        res = self._ring[0]               # counted as _claim counts: one local reference
+        self._free = _rc(res) + _rc(res._out) + _rc(res.qdot)
         t0 = time.perf_counter()
         self.warm_up()
         self.warm_up_seconds = time.perf_counter() - t0
@@ -287,13 +282,6 @@ class Kernel:
         """Write the config vector of ControllerConfig c into the state vector."""
         self._state[:self.k.CONFIG_SIZE] = config_vector(c)
         self._cfg_of = c
-
-    def cfg(self):
-        """Return the config vector of the controller's current config (rebuilt on change)."""
-        c = self.ctrl.config
-        if c is not self._cfg_of:
-            self._set_config(c)
-        return self._state[:self.k.CONFIG_SIZE]
 
     def warm_up(self):
         """Call the kernel once with this controller's types (compiles or loads the cache)."""
@@ -306,6 +294,15 @@ class Kernel:
         return res
 
     def _claim(self):
+        """Return the next result of the ring if nobody else references it, else _scan's."""
+        i = self._next
+        res = self._ring[i]
+        if _rc(res) + _rc(res._out) + _rc(res.qdot) == self._free:
+            self._next = (i + 1) & (_RING - 1)
+            return res
+        return self._scan()
+
+    def _scan(self):
         """Return a result of the ring nobody else references, or a new one in the ring."""
         ring, free = self._ring, self._free
         for i in range(_RING):
@@ -419,12 +416,7 @@ class OracleKernel(Kernel):
                 or q.dtype is not _F64 or q.shape != self._m_shape):
             return self._slow_step(q, qdot, x, x_d, xdot_d, dt, t)
         self.calls += 1
-        i = self._next
-        res = self._ring[i]
-        if _rc(res) + _rc(res._out) + _rc(res.qdot) == self._free:
-            self._next = (i + 1) & (_RING - 1)
-        else:
-            res = self._claim()
+        res = self._claim()
         J = ctrl.jacobian_fn(q)
         try:
             code = self._entry(q, qdot, x, x_d, xdot_d, J, dt, t, self._state, res._out)
@@ -559,37 +551,39 @@ class DeepKernel(Kernel):
     def step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Return the deep controller's StepResult (ctrl.step; numpy where the kernel cannot)."""
         ctrl = self.ctrl
-        net = ctrl.network
         c = ctrl.config
-        try:                              # the network's arrays are this kernel's views
-            mine = net.W == self._W and net.Wo == self._Wo
-        except (TypeError, ValueError):   # another array: numpy's == of two arrays
-            mine = False
-        if (not mine or ctrl.fault or not ctrl._observers_ready or c is not self._cfg_of
-                or ctrl.x_hat is not self._x_hat):
+        if (not self._owns(ctrl.network) or ctrl.fault or not ctrl._observers_ready
+                or c is not self._cfg_of or ctrl.x_hat is not self._x_hat):
             return self._slow_step(q, qdot, x, x_d, xdot_d, dt, t)
         self.calls += 1
-        i = self._next
-        res = self._ring[i]
-        if _rc(res) + _rc(res._out) + _rc(res.qdot) == self._free:
-            self._next = (i + 1) & (_RING - 1)
-        else:
-            res = self._claim()
+        res = self._claim()
         try:
             code = self._entry(q, qdot, x, x_d, xdot_d, dt, t,
                                True if ctrl.learning_enabled else False, self._state, res._out)
         except TypeError:                 # not float64 arrays: convert, as the reference
             return self._converted(res, c, q, qdot, x, x_d, xdot_d, dt, t)
-        if code == _LEARNED:              # the new weights are the other set: swap the views
-            self._cur = cur = 1 - self._cur
-            self._W, self._Wo, views = self._sets[cur]
-            net.W[:] = self._W            # in the network's own lists: no new list
-            net.Wo[:] = self._Wo
-            ctrl._norm_arrays, ctrl._norm_values = views, self._norms
+        if code == _LEARNED:
+            self._swap_sets()
         elif not code:                    # kernels.FELL_BACK: nothing committed
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
         res._config = c
         return res
+
+    def _owns(self, net):
+        """Return whether the network's weight lists hold this kernel's current views."""
+        try:
+            return net.W == self._W and net.Wo == self._Wo
+        except (TypeError, ValueError):   # another array: numpy's == of two arrays
+            return False
+
+    def _swap_sets(self):
+        """Make the set the kernel just wrote current (a step that learned): swap the views."""
+        self._cur = cur = 1 - self._cur
+        self._W, self._Wo, views = self._sets[cur]
+        net = self.ctrl.network
+        net.W[:] = self._W                # in the network's own lists: no new list
+        net.Wo[:] = self._Wo
+        self.ctrl._norm_arrays, self.ctrl._norm_values = views, self._norms
 
     def _slow_step(self, q, qdot, x, x_d, xdot_d, dt, t):
         """Make the state vector the controller's (weights, observers, config), then step."""
@@ -598,11 +592,7 @@ class DeepKernel(Kernel):
             self.calls += 1
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
         net = ctrl.network
-        try:
-            mine = net.W == self._W and net.Wo == self._Wo
-        except (TypeError, ValueError):
-            mine = False
-        if not mine and not self._own():
+        if not self._owns(net) and not self._own():
             self.calls += 1
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
         if ctrl.x_hat is not self._x_hat:
@@ -626,11 +616,7 @@ class DeepKernel(Kernel):
                                  True if ctrl.learning_enabled else False, self._state,
                                  res._out)
         if code == _LEARNED:
-            self._cur = cur = 1 - self._cur
-            self._W, self._Wo, views = self._sets[cur]
-            ctrl.network.W[:] = self._W
-            ctrl.network.Wo[:] = self._Wo
-            ctrl._norm_arrays, ctrl._norm_values = views, self._norms
+            self._swap_sets()
         elif not code:
             return self._fallback(q, qdot, x, x_d, xdot_d, dt, t)
         res._config = c
