@@ -32,8 +32,8 @@ from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.observers import observer_step
 from dlc_ros.core.pipeline import (ERROR, LEARNING, OK, REINITIALISE, StepPipeline,
                                    StepResult, WARN, WEIGHTS_FILE)
-from dlc_ros.core.update_laws import (bounded_step, euler_step, limit_error, sigma_floor_push,
-                                      step_length_factor)
+from dlc_ros.core.update_laws import (bounded_step, euler_step, learning_time, limit_error,
+                                      sigma_floor_push)
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 __all__ = ['DeepJacobianController', 'ERROR', 'OK', 'StepResult', 'WARN']
@@ -196,8 +196,7 @@ class DeepJacobianController(StepPipeline):
     def learn(self, s):
         """Return the weights after one step of the update laws (eq9-eq261 / eq9a-eq261a)."""
         c = self.config
-        gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
-        gain *= step_length_factor(s.dt_learn, c.control_period, c.learning_step_exponent)  # eqB6
+        gain = learning_time(s.dt_learn, c)                 # eta per step, eqB6
         step = bounded_step if c.weight_step == 'bounded' else euler_step    # weight_step
         E_hat, E = s.E_hat, s.E
         if c.learning_error_limit > 0.0:                  # learning_error_limit

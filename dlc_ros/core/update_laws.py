@@ -109,6 +109,19 @@ def step_length_factor(dt, period, exponent):
     return 1.0
 
 
+def learning_time(dt, c):
+    """
+    Return the learning time g of one weight step of dt s under ControllerConfig c.
+
+    g = dt eta / T_s with ``eta_mode`` per_step (eta per control period T_s), dt eta
+    with per_second, times eqB6's :func:`step_length_factor`: the factor of every
+    update law's rate (eq9-eq261, eq9a-eq261a) in :func:`euler_step` and
+    :func:`bounded_step`, for the deep controller and A5 alike.
+    """
+    gain = dt * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
+    return gain * step_length_factor(dt, c.control_period, c.learning_step_exponent)
+
+
 def sigma_floor_push(J, floor):
     """
     Return (e, v) for the eqP1 barrier step of J_hat (p, m) below ``floor`` sigma_f.

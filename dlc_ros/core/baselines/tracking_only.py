@@ -41,8 +41,8 @@ from dlc_ros.core import registry
 from dlc_ros.core.control_law import control_command_rows, error_terms, layer_width
 from dlc_ros.core.network import network_from_config, STRUCTURAL_SETTINGS
 from dlc_ros.core.pipeline import LEARNING, REINITIALISE, StepPipeline, WEIGHTS_FILE
-from dlc_ros.core.update_laws import (bounded_array_step, input_layer_rate, limit_error,
-                                      output_layer_rate, sigma_floor_push, step_length_factor)
+from dlc_ros.core.update_laws import (bounded_array_step, input_layer_rate, learning_time,
+                                      limit_error, output_layer_rate, sigma_floor_push)
 from dlc_ros.core.weights_io import load_weights, save_weights
 
 
@@ -113,8 +113,7 @@ class TrackingOnlyDeepController(StepPipeline):
         """Return W_1..W_n after one weight step of the tracking-error laws (module doc)."""
         c = self.config
         E = limit_error(s.E, c.learning_error_limit)      # learning_error_limit (0: E)
-        gain = s.dt_learn * c.eta / (c.control_period if c.eta_mode == 'per_step' else 1.0)
-        gain *= step_length_factor(s.dt_learn, c.control_period, c.learning_step_exponent)  # eqB6
+        gain = learning_time(s.dt_learn, c)                 # eta per step, eqB6
         new = self._step_weights(s.cache, s.qdot, E, gain)
         floor = c.jacobian_sigma_floor
         if floor > 0.0 and s.sv[-1] < floor:                            # eqP1
