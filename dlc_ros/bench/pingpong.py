@@ -21,6 +21,7 @@ import threading
 import time
 
 from dlc_ros.bench.metrics import timing_figures
+from dlc_ros.bench.procfs import cpu_seconds
 from dlc_ros.ros.domain import ros_domain
 from dlc_ros.ros.executors import EXECUTORS, make_executor
 
@@ -85,7 +86,7 @@ def run(executor='single', pings=2000, rate=500.0, timeout=30.0):
                 if time.monotonic() > deadline or echo.poll() is not None:
                     raise RuntimeError('ping-pong echo did not answer')
             rtt, lost, period = [], 0, 1.0 / rate
-            cpu0 = time.process_time(), _process_cpu(echo.pid)
+            cpu0 = time.process_time(), cpu_seconds(echo.pid)
             next_t = time.perf_counter()
             for _ in range(pings):
                 got.clear()
@@ -97,7 +98,7 @@ def run(executor='single', pings=2000, rate=500.0, timeout=30.0):
                     lost += 1
                 next_t += period
                 time.sleep(max(0.0, next_t - time.perf_counter()))
-            cpu1 = time.process_time(), _process_cpu(echo.pid)
+            cpu1 = time.process_time(), cpu_seconds(echo.pid)
         finally:
             echo.terminate()
             try:
@@ -112,16 +113,6 @@ def run(executor='single', pings=2000, rate=500.0, timeout=30.0):
         out['cpu_us_per_rtt'] = {'ping': (cpu1[0] - cpu0[0]) / pings * 1e6,
                                  'echo': (cpu1[1] - cpu0[1]) / pings * 1e6}
     return out
-
-
-def _process_cpu(pid):
-    """Return the CPU seconds process ``pid`` used so far (Linux /proc), or None."""
-    try:
-        with open(f'/proc/{pid}/stat') as f:
-            fields = f.read().rsplit(')', 1)[1].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def _spin(executor, ctx):

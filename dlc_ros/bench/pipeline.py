@@ -56,6 +56,7 @@ import numpy as np
 from dlc_ros import contract
 from dlc_ros.bench.metrics import timing_figures
 from dlc_ros.bench.pretrained import pretrained_weights
+from dlc_ros.bench.procfs import cpu_seconds
 from dlc_ros.core.config import ControllerConfig
 from dlc_ros.recording.tap import tapped_topics
 from dlc_ros.ros.domain import ros_domain
@@ -350,12 +351,10 @@ def _cpu_times(procs):
     """
     out = {}
     for p in procs:
-        try:
-            with open(f'/proc/{p.pid}/stat') as f:
-                fields = f.read().rsplit(')', 1)[1].split()
-        except OSError:
+        seconds = cpu_seconds(p.pid)
+        if seconds is None:
             return {}
-        out[_name(p)] = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+        out[_name(p)] = seconds
     out['probe'] = time.process_time()
     return out
 

@@ -43,11 +43,11 @@ import time
 import numpy as np
 
 from dlc_ros import contract
+from dlc_ros.bench.procfs import cpu_seconds
 
 NODES = {'sim_bridge.sim_node': 'sim', 'dlc_ros.nodes.controller_node': 'controller',
          'dlc_ros.recording.recorder_node': 'recorder'}
 LAP_PERIOD = 20.0  # s, the paper's lap period
-CLK_TCK = os.sysconf('SC_CLK_TCK')
 PAGE = os.sysconf('SC_PAGE_SIZE')
 
 
@@ -95,11 +95,9 @@ def node_processes(root_pid):
 
 def sample_process(pid):
     """Return (RSS MiB, CPU seconds user+system) of ``pid``, or None when it is gone."""
-    stat, statm = _read(f'/proc/{pid}/stat'), _read(f'/proc/{pid}/statm')
-    if stat is None or statm is None:
+    cpu, statm = cpu_seconds(pid), _read(f'/proc/{pid}/statm')
+    if cpu is None or statm is None:
         return None
-    fields = stat[stat.rfind(')') + 2:].split()
-    cpu = (int(fields[11]) + int(fields[12])) / CLK_TCK
     rss = int(statm.split()[1]) * PAGE / 2 ** 20
     return rss, cpu
 
